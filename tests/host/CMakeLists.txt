@@ -1,0 +1,1 @@
+dpga_add_subdirs(util nn sim data diffusion policy quant eval cli)
