@@ -1,5 +1,8 @@
 # Simulation: UR5e in ODE, gripper, tasks, scripted expert, cameras, software renderer.
 file(GLOB DPGA_SIM_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+if(NOT DPGA_SIM_SOURCES)
+  return()
+endif()
 add_library(dpga_sim STATIC ${DPGA_SIM_SOURCES})
 target_link_libraries(dpga_sim PUBLIC dpga_host_common dpga_util PkgConfig::ODE)
 dpga_warnings(dpga_sim)
