@@ -1,1 +1,1 @@
-dpga_add_subdirs(util nn sim data diffusion policy quant eval cli)
+dpga_add_subdirs(util nn sim data tracker diffusion policy quant eval cli)
