@@ -1,0 +1,1 @@
+dpga_host_gtest(NAME diffusion_test_schedule SOURCES test_schedule.cpp LIBS dpga_diffusion)
