@@ -1,0 +1,72 @@
+#include <gtest/gtest.h>
+#include <fstream>
+
+#include "policy/config.h"
+#include "util/error.h"
+
+using namespace dpga::policy;
+using nlohmann::json;
+
+static json m7() {
+  std::ifstream f("models/configs/m7.json");
+  json j;
+  f >> j;
+  return j;
+}
+
+TEST(Config, ShippedConfigsLoadAndRoundTrip) {
+  for (const char* p : {"models/configs/m7.json", "models/configs/paper.json"}) {
+    PolicyConfig c = PolicyConfig::load(p);
+    EXPECT_EQ(PolicyConfig::from_json(c.to_json()).to_json(), c.to_json()) << p;
+  }
+  PolicyConfig c = PolicyConfig::load("models/configs/m7.json");
+  EXPECT_EQ(c.backbone.stride(), 16);
+  EXPECT_EQ(c.feature_rows(), 6);
+  EXPECT_EQ(c.feature_cols(), 8);
+  EXPECT_EQ(PolicyConfig::load("models/configs/paper.json").backbone.stride(), 32);
+}
+
+static std::string error_of(const json& j) {
+  try {
+    PolicyConfig::from_json(j);
+  } catch (const dpga::Error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(Config, UnknownKeyNamesTheKey) {
+  json j = m7();
+  j["unet"]["kernel"] = 5;
+  EXPECT_EQ(error_of(j), "config: unknown key 'unet.kernel'");
+  j = m7();
+  j["learning_rate"] = 1;
+  EXPECT_EQ(error_of(j), "config: unknown key 'learning_rate'");
+}
+
+TEST(Config, MissingAndMistypedKeys) {
+  json j = m7();
+  j["train"].erase("lr");
+  EXPECT_EQ(error_of(j), "config: missing key 'train.lr'");
+  j = m7();
+  j["attention"]["heads"] = "four";
+  EXPECT_NE(error_of(j).find("attention.heads' has the wrong type"), std::string::npos);
+}
+
+TEST(Config, SemanticChecks) {
+  json j = m7();
+  j["image_width"] = 100;
+  EXPECT_NE(error_of(j).find("multiple of the backbone stride"), std::string::npos);
+  j = m7();
+  j["attention"]["heads"] = 3;
+  EXPECT_NE(error_of(j).find("divisible by heads"), std::string::npos);
+  j = m7();
+  j["loss"]["routing_override_prob"] = 1.5;
+  EXPECT_NE(error_of(j).find("routing_override_prob"), std::string::npos);
+}
+
+TEST(Config, Variants) {
+  for (const char* n : {"default", "coord", "no-routing", "no-attn-sup", "dp", "mop-box", "mop-point"})
+    EXPECT_EQ(variant_name(parse_variant(n)), n);
+  EXPECT_THROW(parse_variant("dp-ga"), dpga::Error);
+}
