@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "util/error.h"
+#include "util/hash.h"
 
 namespace dpga::policy {
 
@@ -49,14 +50,6 @@ Normalizer Normalizer::from_json(const nlohmann::json& j) {
   return n;
 }
 
-namespace {
-uint64_t fnv1a(uint64_t h, const void* data, size_t n) {
-  const auto* p = static_cast<const uint8_t*>(data);
-  for (size_t i = 0; i < n; ++i) h = (h ^ p[i]) * 1099511628211ull;
-  return h;
-}
-}  // namespace
-
 TrainingData::TrainingData(const std::vector<data::Episode>& episodes, const PolicyConfig& cfg, bool needs_kp)
     : eps_(&episodes), cfg_(cfg), keypoints_(needs_kp) {
   require(!episodes.empty(), "training data: the dataset has no episodes");
@@ -69,7 +62,7 @@ TrainingData::TrainingData(const std::vector<data::Episode>& episodes, const Pol
     cam_index_.push_back(found);
   }
   std::vector<const data::RowMatrixXd*> states, actions;
-  hash_ = 14695981039346656037ull;
+  hash_ = kFnv64Offset;
   for (size_t e = 0; e < episodes.size(); ++e) {
     const data::Episode& ep = episodes[e];
     const std::string where = "training data: episode " + std::to_string(e);
@@ -86,15 +79,15 @@ TrainingData::TrainingData(const std::vector<data::Episode>& episodes, const Pol
       if (needs_kp)
         require(c < static_cast<int>(ep.camera_keypoints.size()) && ep.camera_keypoints[c].has_annotation(),
                 where + " has no keypoint annotation (run dpga annotate first)");
-      hash_ = fnv1a(hash_, ep.rgb[c].data(), ep.rgb[c].size());
+      hash_ = fnv1a64(hash_, ep.rgb[c].data(), ep.rgb[c].size());
       if (needs_kp) {
         const auto& ck = ep.camera_keypoints[c];
-        hash_ = fnv1a(hash_, ck.annotated.data(), sizeof(double) * ck.annotated.size());
-        hash_ = fnv1a(hash_, ck.status.data(), ck.status.size());
+        hash_ = fnv1a64(hash_, ck.annotated.data(), sizeof(double) * ck.annotated.size());
+        hash_ = fnv1a64(hash_, ck.status.data(), ck.status.size());
       }
     }
-    hash_ = fnv1a(hash_, ep.joint_pos.data(), sizeof(double) * ep.joint_pos.size());
-    hash_ = fnv1a(hash_, ep.actions.data(), sizeof(double) * ep.actions.size());
+    hash_ = fnv1a64(hash_, ep.joint_pos.data(), sizeof(double) * ep.joint_pos.size());
+    hash_ = fnv1a64(hash_, ep.actions.data(), sizeof(double) * ep.actions.size());
     states.push_back(&ep.joint_pos);
     actions.push_back(&ep.actions);
     for (int t = 0; t < ep.num_steps(); ++t)
