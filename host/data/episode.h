@@ -76,4 +76,12 @@ struct Episode {
   }
 };
 
+// Checks that every channel of the episode has the shapes documented above (throws dpga::Error
+// naming the first inconsistent field). Called by DatasetWriter::append.
+void validate_episode(const Episode& ep);
+
+// Fills camera_keypoints[c].truth (T x 2K) by projecting keypoints_world through each camera;
+// points behind a camera get NaN. Keeps the annotation channels as they are.
+void fill_projected_truth(Episode& ep);
+
 }  // namespace dpga::data

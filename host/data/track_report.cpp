@@ -1,0 +1,109 @@
+#include "data/track_report.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+namespace dpga::data {
+
+double percentile(std::vector<double> v, double pct) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  const double pos = std::clamp(pct, 0.0, 100.0) / 100.0 * static_cast<double>(v.size() - 1);
+  const size_t lo = static_cast<size_t>(std::floor(pos));
+  const size_t hi = std::min(lo + 1, v.size() - 1);
+  return v[lo] + (pos - static_cast<double>(lo)) * (v[hi] - v[lo]);
+}
+
+nlohmann::json TrackQuality::to_json() const {
+  return {{"task", task},
+          {"episodes", episodes},
+          {"tracks", tracks},
+          {"lost_tracks", lost_tracks},
+          {"frames", frames},
+          {"tracked_frames", tracked_frames},
+          {"lost_frames", lost_frames},
+          {"median_px", median_px},
+          {"p95_px", p95_px},
+          {"mean_px", mean_px},
+          {"max_px", max_px},
+          {"drift_median_px", drift_median_px},
+          {"drift_p95_px", drift_p95_px}};
+}
+
+void TrackReport::add(const Episode& ep) {
+  const int T = ep.num_steps(), K = ep.num_keypoints();
+  Samples& s = by_task_[ep.task];
+  s.q.task = ep.task;
+  bool counted = false;
+  for (size_t c = 0; c < ep.camera_keypoints.size(); ++c) {
+    const CameraKeypoints& ck = ep.camera_keypoints[c];
+    if (!ck.has_annotation()) continue;
+    if (!counted) {
+      s.q.episodes++;
+      counted = true;
+    }
+    for (int k = 0; k < K; ++k) {
+      if (!ep.keypoints[k].dynamic) continue;
+      if (ck.status[k] != uint8_t(KeypointStatus::kClicked)) continue;
+      s.q.tracks++;
+      const Eigen::Vector2d click(ck.annotated(0, 2 * k), ck.annotated(0, 2 * k + 1));
+      const Eigen::Vector2d truth0(ck.truth(0, 2 * k), ck.truth(0, 2 * k + 1));
+      bool lost = false;
+      for (int t = 1; t < T; ++t) {
+        const uint8_t st = ck.status[static_cast<size_t>(t) * K + k];
+        s.q.frames++;
+        if (st == uint8_t(KeypointStatus::kLost)) {
+          s.q.lost_frames++;
+          lost = true;
+          continue;
+        }
+        if (st != uint8_t(KeypointStatus::kTracked)) continue;
+        const Eigen::Vector2d p(ck.annotated(t, 2 * k), ck.annotated(t, 2 * k + 1));
+        const Eigen::Vector2d truth(ck.truth(t, 2 * k), ck.truth(t, 2 * k + 1));
+        if (!truth.allFinite()) continue;
+        s.q.tracked_frames++;
+        s.err.push_back((p - truth).norm());
+        s.drift.push_back(((p - click) - (truth - truth0)).norm());
+      }
+      if (lost) s.q.lost_tracks++;
+    }
+  }
+}
+
+TrackQuality TrackReport::summarize(const Samples& s) {
+  TrackQuality q = s.q;
+  if (!s.err.empty()) {
+    q.median_px = percentile(s.err, 50);
+    q.p95_px = percentile(s.err, 95);
+    q.max_px = *std::max_element(s.err.begin(), s.err.end());
+    q.mean_px = std::accumulate(s.err.begin(), s.err.end(), 0.0) / static_cast<double>(s.err.size());
+    q.drift_median_px = percentile(s.drift, 50);
+    q.drift_p95_px = percentile(s.drift, 95);
+  }
+  return q;
+}
+
+std::vector<TrackQuality> TrackReport::per_task() const {
+  std::vector<TrackQuality> out;
+  for (const auto& [task, s] : by_task_) out.push_back(summarize(s));
+  return out;
+}
+
+TrackQuality TrackReport::overall() const {
+  Samples all;
+  all.q.task = "all";
+  for (const auto& [task, s] : by_task_) {
+    all.err.insert(all.err.end(), s.err.begin(), s.err.end());
+    all.drift.insert(all.drift.end(), s.drift.begin(), s.drift.end());
+    all.q.episodes += s.q.episodes;
+    all.q.frames += s.q.frames;
+    all.q.tracked_frames += s.q.tracked_frames;
+    all.q.lost_frames += s.q.lost_frames;
+    all.q.lost_tracks += s.q.lost_tracks;
+    all.q.tracks += s.q.tracks;
+  }
+  return summarize(all);
+}
+
+}  // namespace dpga::data
