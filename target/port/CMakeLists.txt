@@ -1,0 +1,29 @@
+# Board ports: cortex-m (bare metal mps2, semihosting) for arm-none-eabi builds, linux otherwise.
+# dpga_target_executable(name SOURCES ...) links a program for the current port; tests/target and
+# the example firmware use it.
+if(CMAKE_SYSTEM_NAME STREQUAL "Generic")
+  set(DPGA_PORT cortex-m CACHE INTERNAL "board port")
+  add_library(dpga_port STATIC cortex-m/startup.cpp)
+  target_link_options(dpga_port INTERFACE -T${CMAKE_CURRENT_SOURCE_DIR}/cortex-m/mps2.ld
+    -Wl,--gc-sections -Wl,-Map=$<TARGET_PROPERTY:NAME>.map)
+else()
+  set(DPGA_PORT linux CACHE INTERNAL "board port")
+  add_library(dpga_port STATIC linux/port_linux.cpp)
+endif()
+target_include_directories(dpga_port PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_compile_options(dpga_port PRIVATE -Wall -Wextra -Werror -fno-exceptions -fno-rtti)
+
+function(dpga_target_executable name)
+  cmake_parse_arguments(E "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${E_SOURCES})
+  target_link_libraries(${name} PRIVATE dpga_target dpga_port ${E_LIBS})
+  target_compile_definitions(${name} PRIVATE DPGA_TARGET=1)
+  target_compile_options(${name} PRIVATE -Wall -Wextra -Werror -fno-exceptions -fno-rtti)
+  if(DPGA_PORT STREQUAL "cortex-m")
+    set_target_properties(${name} PROPERTIES SUFFIX ".elf")
+  endif()
+endfunction()
+
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/example_firmware.cpp)
+  dpga_target_executable(dpga_example_firmware SOURCES example_firmware.cpp)
+endif()
