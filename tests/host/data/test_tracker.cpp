@@ -1,0 +1,218 @@
+// LK keypoint tracker on synthetic sequences with known sub-pixel truth: accuracy, static
+// keypoints, loss when the blob leaves the image or is occluded, and the forward-backward check.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+
+#include "data/track_report.h"
+#include "data/tracker.h"
+#include "synthetic_episode.h"
+#include "util/error.h"
+
+using namespace dpga::data;
+
+namespace {
+constexpr uint8_t kTracked = uint8_t(KeypointStatus::kTracked);
+constexpr uint8_t kLost = uint8_t(KeypointStatus::kLost);
+constexpr uint8_t kStatic = uint8_t(KeypointStatus::kStatic);
+constexpr uint8_t kClicked = uint8_t(KeypointStatus::kClicked);
+constexpr uint8_t kMissing = uint8_t(KeypointStatus::kMissing);
+
+FirstFrameClicks truth_clicks(const Episode& ep) {
+  const RowMatrixXd& tr = ep.camera_keypoints[0].truth;
+  return {Eigen::Vector2d(tr(0, 0), tr(0, 1)), Eigen::Vector2d(tr(0, 2), tr(0, 3))};
+}
+
+uint8_t status(const Episode& ep, int t, int k) { return ep.camera_keypoints[0].status[static_cast<size_t>(t) * 2 + k]; }
+
+double error_at(const Episode& ep, int t, int k) {
+  const CameraKeypoints& ck = ep.camera_keypoints[0];
+  return std::hypot(ck.annotated(t, 2 * k) - ck.truth(t, 2 * k), ck.annotated(t, 2 * k + 1) - ck.truth(t, 2 * k + 1));
+}
+}  // namespace
+
+TEST(Tracker, SubPixelAccuracyOnAMovingTexturedBlob) {
+  synth::SyntheticOptions o;
+  o.steps = 60;
+  // Curved sub-pixel path: up to ~1.1 px per frame, never on the integer grid.
+  o.path = [](int t) { return Eigen::Vector2d(30.37 + 0.9 * t + 2.0 * std::sin(0.15 * t), 40.61 + 0.45 * t); };
+  Episode ep = synth::make_synthetic_episode(o);
+  annotate_camera(ep, 0, truth_clicks(ep), TrackerParams{});
+  EXPECT_EQ(status(ep, 0, 0), kClicked);
+  TrackReport rep;
+  rep.add(ep);
+  TrackQuality q = rep.overall();
+  std::printf("synthetic blob: median %.3f px, p95 %.3f px, max %.3f px over %lld frames, %lld lost\n", q.median_px,
+              q.p95_px, q.max_px, static_cast<long long>(q.tracked_frames), static_cast<long long>(q.lost_frames));
+  EXPECT_EQ(q.lost_frames, 0);
+  EXPECT_EQ(q.tracked_frames, o.steps - 1);
+  EXPECT_LT(q.median_px, 0.25);
+  EXPECT_LT(q.p95_px, 0.5);
+  for (int t = 1; t < o.steps; ++t) EXPECT_EQ(status(ep, t, 0), kTracked) << t;
+}
+
+TEST(Tracker, StaticKeypointStaysAtTheClick) {
+  synth::SyntheticOptions o;
+  o.steps = 10;
+  Episode ep = synth::make_synthetic_episode(o);
+  FirstFrameClicks clicks = truth_clicks(ep);
+  clicks[1] = Eigen::Vector2d(99.6, 21.3);  // off the truth: a static keypoint keeps the click, not the truth
+  annotate_camera(ep, 0, clicks, TrackerParams{});
+  for (int t = 0; t < o.steps; ++t) {
+    EXPECT_EQ(status(ep, t, 1), t == 0 ? kClicked : kStatic);
+    EXPECT_EQ(ep.camera_keypoints[0].annotated(t, 2), 99.6);
+    EXPECT_EQ(ep.camera_keypoints[0].annotated(t, 3), 21.3);
+  }
+}
+
+TEST(Tracker, SkippedKeypointIsMissingEverywhere) {
+  synth::SyntheticOptions o;
+  o.steps = 5;
+  Episode ep = synth::make_synthetic_episode(o);
+  FirstFrameClicks clicks = truth_clicks(ep);
+  clicks[0].reset();
+  annotate_camera(ep, 0, clicks, TrackerParams{});
+  for (int t = 0; t < o.steps; ++t) {
+    EXPECT_EQ(status(ep, t, 0), kMissing);
+    EXPECT_FALSE(ep.camera_keypoints[0].valid(t, 0, 2));
+    EXPECT_EQ(ep.camera_keypoints[0].annotated(t, 0), 0.0);
+  }
+}
+
+TEST(Tracker, LostWhenTheBlobLeavesTheImageAndStaysLost) {
+  synth::SyntheticOptions o;
+  o.steps = 40;
+  // Moves right by 3 px a frame from x = 70: the centre leaves the 128-px image after step 19.
+  o.path = [](int t) { return Eigen::Vector2d(70.3 + 3.0 * t, 50.2); };
+  Episode ep = synth::make_synthetic_episode(o);
+  annotate_camera(ep, 0, truth_clicks(ep), TrackerParams{});
+  int first_lost = -1;
+  for (int t = 1; t < o.steps; ++t)
+    if (status(ep, t, 0) == kLost) {
+      first_lost = t;
+      break;
+    }
+  ASSERT_GT(first_lost, 0) << "the track must be flagged lost";
+  EXPECT_LE(first_lost, 20) << "lost no later than the frame the centre leaves the image";
+  EXPECT_GE(first_lost, 12) << "tracked while the blob is well inside";
+  for (int t = 1; t < first_lost; ++t) EXPECT_LT(error_at(ep, t, 0), 1.0) << t;
+  for (int t = first_lost; t < o.steps; ++t) EXPECT_EQ(status(ep, t, 0), kLost) << "no re-detection, t=" << t;
+  EXPECT_EQ(status(ep, o.steps - 1, 1), kStatic);
+  TrackReport rep;
+  rep.add(ep);
+  EXPECT_EQ(rep.overall().lost_frames, o.steps - first_lost);
+  EXPECT_EQ(rep.overall().lost_tracks, 1);
+}
+
+TEST(Tracker, LostWhenOccluded) {
+  synth::SyntheticOptions o;
+  o.steps = 30;
+  o.path = [](int t) { return Eigen::Vector2d(50.4 + 0.6 * t, 48.7); };
+  // A flat grey slab drops over the blob at step 15.
+  o.occlude_from = 15;
+  o.occ_x0 = 40;
+  o.occ_x1 = 90;
+  o.occ_y0 = 30;
+  o.occ_y1 = 70;
+  Episode ep = synth::make_synthetic_episode(o);
+  annotate_camera(ep, 0, truth_clicks(ep), TrackerParams{});
+  for (int t = 1; t < 15; ++t) EXPECT_EQ(status(ep, t, 0), kTracked) << t;
+  for (int t = 15; t < o.steps; ++t) EXPECT_EQ(status(ep, t, 0), kLost) << t;
+}
+
+TEST(Tracker, ForwardBackwardCheck) {
+  synth::SyntheticOptions o;
+  o.steps = 2;
+  o.path = [](int t) { return Eigen::Vector2d(60.3 + 0.7 * t, 44.2 + 0.4 * t); };
+  Episode ep = synth::make_synthetic_episode(o);
+  const int W = o.width, H = o.height;
+  const Eigen::Vector2d p0 = o.path(0);
+  // Consistent motion: the backward track returns to the start.
+  std::vector<TrackStep> s = track_points(ep.frame(0, 0), ep.frame(0, 1), W, H, {p0}, TrackerParams{});
+  ASSERT_EQ(s.size(), 1u);
+  EXPECT_TRUE(s[0].ok);
+  EXPECT_LT(s[0].fb_error, 0.1);
+  EXPECT_LT((s[0].pos - o.path(1)).norm(), 0.2);
+  // Next frame = unrelated noise: whatever LK converges to, it does not come back.
+  std::vector<uint8_t> noise(static_cast<size_t>(W) * H * 3);
+  uint32_t x = 12345;
+  for (uint8_t& b : noise) b = static_cast<uint8_t>((x = x * 1664525u + 1013904223u) >> 24);
+  TrackerParams strict;
+  s = track_points(ep.frame(0, 0), noise.data(), W, H, {p0}, strict);
+  EXPECT_FALSE(s[0].ok) << "fb error " << s[0].fb_error;
+  // The same pair with the check effectively off shows the threshold is what rejects it when
+  // LK itself reports success.
+  TrackerParams lax;
+  lax.fb_threshold = 1e9;
+  lax.min_eig = 0;
+  std::vector<TrackStep> l = track_points(ep.frame(0, 0), noise.data(), W, H, {p0}, lax);
+  if (l[0].ok) EXPECT_GT(l[0].fb_error, strict.fb_threshold);
+  // A threshold between the consistent track's error and the inconsistent one separates them.
+  TrackerParams tight;
+  tight.fb_threshold = 1e-6;
+  s = track_points(ep.frame(0, 0), ep.frame(0, 1), W, H, {p0}, tight);
+  EXPECT_FALSE(s[0].ok) << "an (almost) zero threshold rejects even a good track";
+}
+
+TEST(Tracker, RejectsBadParametersAndClicks) {
+  synth::SyntheticOptions o;
+  o.steps = 3;
+  Episode ep = synth::make_synthetic_episode(o);
+  TrackerParams p;
+  p.window = 14;
+  EXPECT_THROW(annotate_camera(ep, 0, truth_clicks(ep), p), dpga::Error);
+  p = TrackerParams{};
+  p.levels = -1;
+  EXPECT_THROW(annotate_camera(ep, 0, truth_clicks(ep), p), dpga::Error);
+  FirstFrameClicks outside = {Eigen::Vector2d(130.0, 5.0), std::nullopt};
+  EXPECT_THROW(annotate_camera(ep, 0, outside, TrackerParams{}), dpga::Error);
+  EXPECT_THROW(annotate_camera(ep, 0, {std::nullopt}, TrackerParams{}), dpga::Error);  // wrong count
+  EXPECT_THROW(annotate_camera(ep, 1, truth_clicks(ep), TrackerParams{}), dpga::Error);
+}
+
+TEST(TrackReport, PercentileMatchesNumpy) {
+  // numpy.percentile([1, 2, 3, 4, 10], [50, 95]) = [3.0, 8.8]
+  EXPECT_DOUBLE_EQ(percentile({10, 1, 3, 2, 4}, 50), 3.0);
+  EXPECT_NEAR(percentile({10, 1, 3, 2, 4}, 95), 8.8, 1e-12);
+  EXPECT_DOUBLE_EQ(percentile({7}, 95), 7.0);
+  EXPECT_DOUBLE_EQ(percentile({}, 50), 0.0);
+}
+
+TEST(TrackReport, CountsAndErrorsOfAHandMadeTrack) {
+  synth::SyntheticOptions o;
+  o.steps = 6;
+  Episode ep = synth::make_synthetic_episode(o);
+  CameraKeypoints& ck = ep.camera_keypoints[0];
+  ck.annotated = ck.truth;
+  ck.status.assign(12, kStatic);
+  // Dynamic keypoint: clicked 0.5 px right of the truth, then errors 0.5, 1.5, 2.5 px, then lost twice.
+  const uint8_t st[6] = {kClicked, kTracked, kTracked, kTracked, kLost, kLost};
+  const double dx[6] = {0.5, 0.5, 1.5, 2.5, 9, 9};
+  for (int t = 0; t < 6; ++t) {
+    ck.status[2 * t] = st[t];
+    ck.annotated(t, 0) += dx[t];
+  }
+  ck.status[1] = kClicked;
+  TrackReport rep;
+  rep.add(ep);
+  ep.task = "cable";
+  rep.add(ep);
+  std::vector<TrackQuality> tasks = rep.per_task();
+  ASSERT_EQ(tasks.size(), 2u);
+  EXPECT_EQ(tasks[0].task, "cable");
+  const TrackQuality& q = tasks[1];
+  EXPECT_EQ(q.task, "ring");
+  EXPECT_EQ(q.episodes, 1);
+  EXPECT_EQ(q.tracks, 1);
+  EXPECT_EQ(q.frames, 5);
+  EXPECT_EQ(q.tracked_frames, 3);
+  EXPECT_EQ(q.lost_frames, 2);
+  EXPECT_EQ(q.lost_tracks, 1);
+  EXPECT_NEAR(q.median_px, 1.5, 1e-9);
+  EXPECT_NEAR(q.max_px, 2.5, 1e-9);
+  EXPECT_NEAR(q.drift_median_px, 1.0, 1e-9);  // errors minus the 0.5 px click offset
+  EXPECT_TRUE(q.meets(1.5, 3.0));
+  EXPECT_FALSE(q.meets(1.0, 3.0));
+  EXPECT_EQ(rep.overall().tracked_frames, 6);
+}
