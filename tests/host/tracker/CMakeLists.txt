@@ -1,0 +1,6 @@
+# Host-side checks of the fixed-point tracker against OpenCV (pyrDown / cvtColor bit-exact,
+# calcOpticalFlowPyrLK accuracy) on synthetic sequences and, when present, recorded episodes.
+find_package(OpenCV REQUIRED COMPONENTS core imgproc video)
+dpga_host_gtest(NAME tracker_test_vs_opencv SOURCES test_tracker_vs_opencv.cpp
+  LIBS dpga_target ${OpenCV_LIBS} TIMEOUT 300)
+target_include_directories(tracker_test_vs_opencv PRIVATE ${OpenCV_INCLUDE_DIRS})
