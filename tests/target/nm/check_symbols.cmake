@@ -1,0 +1,47 @@
+# cmake -DNM=<nm> -DFILES=<a;b> -DEXPECT=clean|violations -P check_symbols.cmake
+# Lists every symbol (defined or referenced) of each file and matches the forbidden set:
+# heap (malloc, calloc, realloc, free and their reentrant _r forms), operator new/delete
+# (_Znw*, _Zna*, _Zdl*, _Zda*), C++ exception/guard support (__cxa_*), and soft-float helpers
+# (__aeabi_f*, __aeabi_d*, __aeabi_*2f, __aeabi_*2d).
+# EXPECT=clean fails on any match; EXPECT=violations fails unless both a heap and a float
+# symbol are found (the self-test of this script).
+set(forbidden_heap "^(_?malloc|_?calloc|_?realloc|_?free|_malloc_r|_calloc_r|_realloc_r|_free_r|_Znw.*|_Zna.*|_Zdl.*|_Zda.*|__cxa_.*)$")
+set(forbidden_float "^(__aeabi_f.*|__aeabi_d.*|__aeabi_.*2f|__aeabi_.*2d)$")
+set(found_heap "")
+set(found_float "")
+foreach(f ${FILES})
+  if(NOT EXISTS "${f}")
+    message(FATAL_ERROR "check_symbols: ${f} does not exist")
+  endif()
+  execute_process(COMMAND ${NM} -A "${f}" OUTPUT_VARIABLE out RESULT_VARIABLE rc ERROR_VARIABLE err)
+  if(NOT rc EQUAL 0)
+    message(FATAL_ERROR "check_symbols: ${NM} failed on ${f}: ${err}")
+  endif()
+  string(REPLACE "\n" ";" lines "${out}")
+  foreach(line ${lines})
+    # "<file>:<member>: [address] <type> <name>": the name is the last field.
+    string(REGEX MATCH "[^ \t]+$" name "${line}")
+    if(name MATCHES "${forbidden_heap}")
+      list(APPEND found_heap "${name} (${f})")
+    elseif(name MATCHES "${forbidden_float}")
+      list(APPEND found_float "${name} (${f})")
+    endif()
+  endforeach()
+endforeach()
+list(REMOVE_DUPLICATES found_heap)
+list(REMOVE_DUPLICATES found_float)
+if(EXPECT STREQUAL "clean")
+  if(found_heap OR found_float)
+    string(REPLACE ";" "\n  " h "${found_heap}")
+    string(REPLACE ";" "\n  " fl "${found_float}")
+    message(FATAL_ERROR "forbidden symbols found:\n  heap/new/delete/__cxa: ${h}\n  float helpers: ${fl}")
+  endif()
+  message(STATUS "no heap, no new/delete, no __cxa_*, no floating-point helpers in: ${FILES}")
+elseif(EXPECT STREQUAL "violations")
+  if(NOT found_heap OR NOT found_float)
+    message(FATAL_ERROR "self-test: the bad fixture should show heap and float symbols; got heap=[${found_heap}] float=[${found_float}]")
+  endif()
+  message(STATUS "self-test ok: detected ${found_heap} ${found_float}")
+else()
+  message(FATAL_ERROR "EXPECT must be clean or violations")
+endif()
