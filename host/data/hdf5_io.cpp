@@ -35,6 +35,7 @@ void write_attr_raw(hid_t loc, const std::string& name, hid_t type, hid_t space,
   if (attr_exists(loc, name)) check_status(H5Adelete(loc, name.c_str()), "H5Adelete " + name);
   Handle a(check(H5Acreate2(loc, name.c_str(), type, space, H5P_DEFAULT, H5P_DEFAULT),
                  "cannot create attribute '" + name + "' on " + object_name(loc)));
+  if (H5Sget_simple_extent_type(space) == H5S_NULL) return;  // an empty array has nothing to write
   check_status(H5Awrite(a.get(), type, data), "cannot write attribute '" + name + "' on " + object_name(loc));
 }
 Handle open_attr(hid_t loc, const std::string& name) {

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <numeric>
 
 namespace dpga::data {
@@ -104,6 +105,23 @@ TrackQuality TrackReport::overall() const {
     all.q.tracks += s.q.tracks;
   }
   return summarize(all);
+}
+
+std::string format_track_table(const std::vector<TrackQuality>& rows, double max_median_px, double max_p95_px) {
+  std::string out;
+  char line[256];
+  std::snprintf(line, sizeof line, "%-10s %4s %6s %6s %8s %7s %9s %8s %8s %10s %9s  %s\n", "task", "eps", "tracks", "lost",
+                "tracked", "lost_fr", "median_px", "p95_px", "max_px", "drift_med", "drift_p95", "check");
+  out += line;
+  for (const TrackQuality& q : rows) {
+    const char* verdict = q.tracked_frames == 0 ? "n/a" : q.meets(max_median_px, max_p95_px) ? "PASS" : "FAIL";
+    std::snprintf(line, sizeof line, "%-10s %4d %6d %6d %8lld %7lld %9.3f %8.3f %8.3f %10.3f %9.3f  %s\n",
+                  q.task.c_str(), q.episodes, q.tracks, q.lost_tracks, static_cast<long long>(q.tracked_frames),
+                  static_cast<long long>(q.lost_frames), q.median_px, q.p95_px, q.max_px, q.drift_median_px,
+                  q.drift_p95_px, verdict);
+    out += line;
+  }
+  return out;
 }
 
 }  // namespace dpga::data

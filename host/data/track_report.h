@@ -49,6 +49,9 @@ class TrackReport {
   std::map<std::string, Samples> by_task_;
 };
 
+// A fixed-width text table, one row per entry, with a PASS/FAIL column against the thresholds.
+std::string format_track_table(const std::vector<TrackQuality>& rows, double max_median_px, double max_p95_px);
+
 // Percentile (0..100) with linear interpolation between order statistics (numpy's default).
 double percentile(std::vector<double> values, double pct);
 

@@ -1,0 +1,130 @@
+// `dpga annotate DATASET`: first-frame keypoint clicks (oracle = projected truth + click noise,
+// or an interactive OpenCV window), then LK tracking of the dynamic keypoints through every
+// frame; the dataset is rewritten atomically (in place unless --out is given).
+#include <cstdio>
+
+#include <nlohmann/json.hpp>
+
+#include "cli/command.h"
+#include "data/annotate.h"
+#include "data/dataset.h"
+#include "data/track_report.h"
+#include "data/tracker.h"
+#include "util/error.h"
+#include "util/progress.h"
+
+namespace dpga::cli {
+namespace {
+
+struct AnnotateArgs {
+  std::string dataset, out;
+  bool oracle = false, interactive = false, json = false;
+  data::OracleClickOptions click;
+  int scale = 6;
+  int deflate = 1;
+  data::TrackerParams tracker;
+} args;
+
+void add_tracker_options(CLI::App& app, data::TrackerParams& p) {
+  app.add_option("--window", p.window, "LK window side [px], odd")->capture_default_str();
+  app.add_option("--levels", p.levels, "LK pyramid levels above full resolution")->capture_default_str();
+  app.add_option("--iterations", p.max_iterations, "LK iterations per level")->capture_default_str();
+  app.add_option("--fb-threshold", p.fb_threshold, "forward-backward error above which a track is lost [px]")
+      ->capture_default_str();
+  app.add_option("--min-eig", p.min_eig, "LK minimum eigenvalue threshold")->capture_default_str();
+  app.add_option("--border", p.border, "margin to the image edge below which a track is lost [px]")
+      ->capture_default_str();
+  app.add_flag("--color", p.color, "track on RGB instead of grey");
+}
+
+void run() {
+  using namespace dpga::data;
+  require(args.oracle != args.interactive, "choose exactly one of --oracle and --interactive");
+  if (args.interactive) require_display();
+  validate_tracker_params(args.tracker);
+  require(args.click.noise_px >= 0, "--click-noise must be >= 0 px");
+  const DatasetInfo info = read_dataset_info(args.dataset);
+  bool has_frames = false;
+  for (int t : info.num_steps) has_frames = has_frames || t > 0;
+  require(info.num_episodes > 0 && !info.camera_names.empty() && has_frames,
+          "'" + args.dataset + "' has no frames to annotate (" + std::to_string(info.num_episodes) + " episodes, " +
+              std::to_string(info.camera_names.size()) + " cameras)");
+  require(!info.keypoints.empty(), "'" + args.dataset + "' defines no keypoints to annotate");
+  const std::string out = args.out.empty() ? args.dataset : args.out;
+  DatasetWriter writer(out, DatasetWriteOptions{args.deflate});
+
+  TrackReport report;
+  int clicked = 0, skipped = 0;
+  Progress progress("annotate", info.num_episodes);
+  for (int i = 0; i < info.num_episodes; ++i) {
+    Episode ep = read_episode(args.dataset, i);
+    require(!ep.cameras.empty(), "episode " + std::to_string(i) + " has no camera frames to annotate");
+    for (int c = 0; c < static_cast<int>(ep.cameras.size()); ++c) {
+      FirstFrameClicks clicks;
+      if (args.oracle) {
+        clicks = oracle_clicks(ep, c, args.click);
+      } else {
+        const std::string title = "dpga annotate: episode " + std::to_string(i + 1) + "/" +
+                                  std::to_string(info.num_episodes) + " camera " + ep.cameras[c].name;
+        std::optional<FirstFrameClicks> got = interactive_clicks(ep, c, title, args.scale);
+        if (!got) throw Error("annotation aborted (q): nothing written, '" + out + "' is unchanged");
+        clicks = *got;
+      }
+      for (const auto& k : clicks) (k ? clicked : skipped)++;
+      annotate_camera(ep, c, clicks, args.tracker);
+    }
+    report.add(ep);
+    writer.append(ep);
+    progress.update(i + 1);
+  }
+  writer.commit();
+  progress.finish();
+
+  std::vector<TrackQuality> tasks = report.per_task();
+  if (args.json) {
+    nlohmann::json j = {{"dataset", out},
+                        {"episodes", info.num_episodes},
+                        {"cameras", info.camera_names},
+                        {"clicked", clicked},
+                        {"skipped", skipped},
+                        {"mode", args.oracle ? "oracle" : "interactive"},
+                        {"click_noise_px", args.click.noise_px},
+                        {"seed", args.click.seed},
+                        {"tracker",
+                         {{"window", args.tracker.window},
+                          {"levels", args.tracker.levels},
+                          {"fb_threshold_px", args.tracker.fb_threshold},
+                          {"min_eig", args.tracker.min_eig},
+                          {"color", args.tracker.color}}},
+                        {"per_task", nlohmann::json::array()}};
+    for (const TrackQuality& q : tasks) j["per_task"].push_back(q.to_json());
+    std::printf("%s\n", j.dump(2).c_str());
+  } else {
+    std::printf("annotated %d episodes x %zu cameras: %d keypoints clicked, %d skipped -> %s\n", info.num_episodes,
+                info.camera_names.size(), clicked, skipped, out.c_str());
+    std::printf("%s", format_track_table(tasks, 1.0, 3.0).c_str());
+  }
+}
+
+Command annotate_command(
+    "annotate", "first-frame keypoint clicks (oracle or interactive) + LK tracking, written into the dataset",
+    [](CLI::App& app) {
+      app.add_option("dataset", args.dataset, "HDF5 dataset (from dpga record)")->required();
+      app.add_option("--out", args.out, "write the annotated dataset here (default: in place)");
+      app.add_flag("--oracle", args.oracle, "click at the projected truth + Gaussian noise (headless)");
+      app.add_option("--click-noise", args.click.noise_px, "oracle click noise sigma per axis [px]")
+          ->capture_default_str();
+      app.add_option("--seed", args.click.seed, "oracle click noise seed")->capture_default_str();
+      app.add_flag("--interactive", args.interactive,
+                   "click in an OpenCV window: left click places, u undo, s skip, n/Enter next, q abort");
+      app.add_option("--scale", args.scale, "interactive window enlargement")->capture_default_str();
+      app.add_option("--deflate", args.deflate, "image compression level of the written dataset (0-9)")
+          ->capture_default_str();
+      add_tracker_options(app, args.tracker);
+      add_json_flag(app, args.json);
+      app.callback(run);
+    },
+    20);
+
+}  // namespace
+}  // namespace dpga::cli
