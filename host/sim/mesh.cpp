@@ -7,10 +7,12 @@
 namespace dpga::sim {
 
 void det_sincos(double angle, double& s, double& c) {
-  // Reduce to r in [-pi/4, pi/4] around a multiple k of pi/2 (floor is exact), then Taylor.
+  // Reduce to r in [-pi/4, pi/4] around a multiple k of pi/2 (floor is exact; pi/2 split in two
+  // parts, Cody-Waite, so that k * hi is exact), then Taylor.
   const double half_pi = 1.5707963267948966;
+  const double half_pi_hi = 1.57079632673412561417e+00, half_pi_lo = 6.07710050650619224932e-11;
   const double k = std::floor(angle / half_pi + 0.5);
-  const double r = angle - k * half_pi;
+  const double r = (angle - k * half_pi_hi) - k * half_pi_lo;
   const double r2 = r * r;
   const double sr =
       r * (1 - r2 / 6 * (1 - r2 / 20 * (1 - r2 / 42 * (1 - r2 / 72 * (1 - r2 / 110 * (1 - r2 / 156 * (1 - r2 / 210)))))));

@@ -14,7 +14,8 @@
 namespace dpga::sim {
 
 // sin and cos from +, *, / only (range reduction + Taylor series), so that tessellations and
-// texture patches are identical on every machine whatever its libm. |error| < 1e-15.
+// texture patches are identical on every machine whatever its libm. |error| < 2e-15 for
+// |angle| < 1e5.
 void det_sincos(double angle, double& s, double& c);
 
 struct MeshVertex {

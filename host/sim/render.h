@@ -53,7 +53,7 @@ struct Scene {
 };
 
 struct RenderOptions {
-  int supersample = 3;       // S x S samples per pixel, box-filtered (1..4); see docs/rendering.md
+  int supersample = 2;       // S x S samples per pixel, box-filtered (1..4); see docs/rendering.md
   double near_clip = 0.01;   // near plane [m] in front of the camera
 };
 
