@@ -126,6 +126,115 @@ Status tracker_set_reference(Tracker* tracker, const uint8_t* gray, int32_t stri
 Status tracker_track(Tracker* tracker, const uint8_t* gray, int32_t stride, const TrackPoint* prev,
                      TrackPoint* next, uint8_t* status, int32_t* error_q8, int32_t count);
 
+
+// ---------------------------------------------------------------------------------------------
+// Reference integer kernels (target/src/kernels/, one file per family). They take pointers,
+// dims and scratch only; shapes and parameters are validated once by the caller (the model
+// loader at init), so kernels do not check and return nothing. The exact arithmetic of each one
+// is specified in docs/fixed-point.md ("Kernels") so an independent reference can be written.
+// Layouts: activations channels-last (NHWC for 2-D, [length][channels] for 1-D), weights
+// [out][kh][kw][in] / [out][k][in] / [out][in]; int8 activations are asymmetric (zero point),
+// weights symmetric int8 per output channel with int32 bias at scale s_in * s_w.
+namespace kernels {
+
+// Per-output-channel requantization: out = clamp(zp + requantize(acc, multiplier[c], shift[c]),
+// act_min, act_max). A per-tensor layer passes arrays of one value and channel_stride 0.
+struct Requant {
+  const int32_t* multiplier;
+  const int32_t* shift;
+  int32_t channel_stride;  // 1: per channel, 0: one (multiplier, shift) for all channels
+  int32_t out_zero_point;
+  int32_t act_min;         // fused activation clamp, within the output type's range
+  int32_t act_max;
+};
+
+struct Conv2dDims {
+  int32_t in_h, in_w, in_c;
+  int32_t out_h, out_w, out_c;
+  int32_t k_h, k_w;
+  int32_t stride_h, stride_w;
+  int32_t pad_top, pad_left;  // padding taps read the input zero point (real 0)
+};
+
+// 2-D convolution, int8 NHWC input, weights [out_c][k_h][k_w][in_c], bias int32 (may be null).
+void conv2d_s8(const int8_t* in, int32_t in_zero_point, const Conv2dDims& d, const int8_t* weights,
+               const int32_t* bias, const Requant& rq, int8_t* out);
+
+// 1-D convolution, input [in_len][in_c], weights [out_c][k][in_c]; out_len given by the caller
+// (= (in_len + 2 pad - k) / stride + 1 for symmetric padding).
+void conv1d_s8(const int8_t* in, int32_t in_zero_point, int32_t in_len, int32_t in_c, const int8_t* weights,
+               const int32_t* bias, int32_t out_len, int32_t out_c, int32_t k, int32_t stride, int32_t pad,
+               const Requant& rq, int8_t* out);
+
+// Transposed 1-D convolution (PyTorch ConvTranspose1d semantics): input i, tap j contribute to
+// output t = i * stride + j - pad. Weights [out_c][k][in_c]. scratch: out_len * out_c int32.
+void conv_transpose1d_s8(const int8_t* in, int32_t in_zero_point, int32_t in_len, int32_t in_c,
+                         const int8_t* weights, const int32_t* bias, int32_t out_len, int32_t out_c, int32_t k,
+                         int32_t stride, int32_t pad, const Requant& rq, int32_t* scratch, int8_t* out);
+
+// Fully connected: out[b][o] = rq(bias[o] + sum_i (in[b][i] - zp) * w[o][i]).
+void linear_s8(const int8_t* in, int32_t in_zero_point, int32_t batch, int32_t in_features, const int8_t* weights,
+               const int32_t* bias, int32_t out_features, const Requant& rq, int8_t* out);
+
+// Activation x activation: out[m][n] = rq(sum_k (a[m][k] - zp_a) * (b[n][k] - zp_b)), i.e.
+// A (m x k) times B^T with B given as n x k (attention scores Q K^T; for A V pass V^T).
+void matmul_s8(const int8_t* a, int32_t a_zero_point, const int8_t* b, int32_t b_zero_point, int32_t m, int32_t n,
+               int32_t k, const Requant& rq, int8_t* out);
+
+// Elementwise add with rescaling (TFLite ADD): x_i' = requantize((x_i - zp_i) << left_shift,
+// m_i, s_i); out = clamp(zp_out + requantize(x_1' + x_2', m_out, s_out), act_min, act_max).
+struct AddParams {
+  int32_t zero_point1, multiplier1, shift1;
+  int32_t zero_point2, multiplier2, shift2;
+  int32_t left_shift;  // headroom, 20 for int8 as in TFLite
+  int32_t out_multiplier, out_shift, out_zero_point, act_min, act_max;
+};
+void add_s8(const int8_t* in1, const int8_t* in2, int32_t count, const AddParams& p, int8_t* out);
+
+// Elementwise multiply (TFLite MUL): out = clamp(zp_out + requantize((x1 - zp1) (x2 - zp2), m, s)).
+// `in2` is broadcast along rows when in2_stride == 0 for a [rows][cols] in1 (FiLM scale).
+void mul_s8(const int8_t* in1, int32_t zero_point1, const int8_t* in2, int32_t zero_point2, int32_t rows,
+            int32_t cols, int32_t in2_row_stride, int32_t multiplier, int32_t shift, int32_t out_zero_point,
+            int32_t act_min, int32_t act_max, int8_t* out);
+
+// ReLU (or any clamp) in the input's quantization: out = clamp(x, max(zp, act_min), act_max).
+void relu_s8(const int8_t* in, int32_t count, int32_t zero_point, int32_t act_max, int8_t* out);
+
+// Max pooling NHWC, window k_h x k_w, stride, padding taps ignored (max over valid taps).
+void maxpool2d_s8(const int8_t* in, int32_t in_h, int32_t in_w, int32_t c, int32_t k_h, int32_t k_w,
+                  int32_t stride_h, int32_t stride_w, int32_t pad_top, int32_t pad_left, int32_t out_h,
+                  int32_t out_w, int8_t* out);
+
+// Table activations generated on the host (Mish, GELU, ...): int8 -> int8 with 256 entries
+// (out = table[x + 128]); int16 -> int16 with 513 entries and linear interpolation:
+// u = x + 32768, i = u >> 7, f = u & 127, out = t[i] + round_half_away((t[i+1] - t[i]) * f / 128).
+void lut_s8(const int8_t* in, int32_t count, const int8_t* table256, int8_t* out);
+void lut_s16(const int16_t* in, int32_t count, const int16_t* table513, int16_t* out);
+
+// Softmax over each row of int8 scores: d = row_max - x (0..255), e = exp_table[d] (uint16,
+// exp(-d * s_in * beta) in Q15, table[0] = 32768 allowed as 0x8000), s = sum e,
+// out = min(32767, (e * floor((2^30 + s / 2) / s) + 2^14) >> 15): probabilities in Q15 int16.
+void softmax_s8_s16(const int8_t* in, int32_t rows, int32_t cols, const uint16_t* exp_table256, int16_t* out);
+
+// Group normalisation over [len][channels] (GroupNorm: groups of channels x all positions;
+// LayerNorm: groups = 1 per row, call with len = 1 for each row), then a per-channel affine and
+// requantization: z = (x - mean) / sqrt(var + eps) in Q11, out = rq(z * gamma[c] + beta[c]).
+// epsilon_n2 = eps / s_in^2 * n^2 with n = len * channels / groups (computed by the quantizer).
+// Exact integer recipe in docs/fixed-point.md.
+struct NormParams {
+  int32_t in_zero_point;
+  int32_t groups;
+  int64_t epsilon_n2;
+  const int16_t* gamma;  // per channel
+  const int32_t* beta;   // per channel, at the scale of z * gamma
+};
+void group_norm_s8(const int8_t* in, int32_t len, int32_t channels, const NormParams& p, const Requant& rq,
+                   int8_t* out);
+void group_norm_s8_s16(const int8_t* in, int32_t len, int32_t channels, const NormParams& p, const Requant& rq,
+                       int16_t* out);
+
+}  // namespace kernels
+
 }  // namespace dpga
 
 #endif  // DPGA_DPGA_H

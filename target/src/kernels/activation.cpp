@@ -1,0 +1,41 @@
+// Table activations (tables generated on the host and stored in the model) and softmax with an
+// exp table: no transcendental function is ever evaluated on the target.
+#include "dpga/dpga.h"
+#include "dpga_shared/fixed_point.h"
+
+namespace dpga {
+namespace kernels {
+
+void lut_s8(const int8_t* in, int32_t count, const int8_t* table256, int8_t* out) {
+  for (int32_t i = 0; i < count; ++i) out[i] = table256[in[i] + 128];
+}
+
+void lut_s16(const int16_t* in, int32_t count, const int16_t* table513, int16_t* out) {
+  for (int32_t i = 0; i < count; ++i) {
+    const int32_t u = in[i] + 32768;
+    const int32_t idx = u >> 7, frac = u & 127;
+    const int32_t base = table513[idx];
+    const int32_t v = base + fx::rounding_divide_by_pot((table513[idx + 1] - base) * frac, 7);
+    out[i] = fx::saturate_to_int16(v);
+  }
+}
+
+void softmax_s8_s16(const int8_t* in, int32_t rows, int32_t cols, const uint16_t* exp_table256, int16_t* out) {
+  for (int32_t r = 0; r < rows; ++r) {
+    const int8_t* x = in + r * cols;
+    int16_t* o = out + r * cols;
+    int32_t mx = -128;
+    for (int32_t c = 0; c < cols; ++c) mx = x[c] > mx ? x[c] : mx;
+    uint32_t sum = 0;
+    for (int32_t c = 0; c < cols; ++c) sum += exp_table256[mx - x[c]];
+    if (sum == 0) sum = 1;  // only with a degenerate table; keeps the division defined
+    const uint32_t inv = ((1u << 30) + sum / 2u) / sum;
+    for (int32_t c = 0; c < cols; ++c) {
+      const uint64_t p = (static_cast<uint64_t>(exp_table256[mx - x[c]]) * inv + (1u << 14)) >> 15;
+      o[c] = static_cast<int16_t>(p > 32767u ? 32767u : p);
+    }
+  }
+}
+
+}  // namespace kernels
+}  // namespace dpga

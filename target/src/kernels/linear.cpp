@@ -1,0 +1,36 @@
+// Fully connected layers and activation x activation products (attention), int8, int32
+// accumulators, output stage per channel (linear) or per tensor (matmul).
+#include "dpga/dpga.h"
+#include "requant_internal.h"
+
+namespace dpga {
+namespace kernels {
+
+void linear_s8(const int8_t* in, int32_t in_zero_point, int32_t batch, int32_t in_features, const int8_t* weights,
+               const int32_t* bias, int32_t out_features, const Requant& rq, int8_t* out) {
+  for (int32_t b = 0; b < batch; ++b) {
+    const int8_t* x = in + b * in_features;
+    for (int32_t o = 0; o < out_features; ++o) {
+      const int8_t* w = weights + o * in_features;
+      int32_t acc = bias != nullptr ? bias[o] : 0;
+      for (int32_t i = 0; i < in_features; ++i) acc += (x[i] - in_zero_point) * w[i];
+      out[b * out_features + o] = static_cast<int8_t>(detail::output_stage(acc, rq, o));
+    }
+  }
+}
+
+void matmul_s8(const int8_t* a, int32_t a_zero_point, const int8_t* b, int32_t b_zero_point, int32_t m, int32_t n,
+               int32_t k, const Requant& rq, int8_t* out) {
+  for (int32_t i = 0; i < m; ++i) {
+    const int8_t* ar = a + i * k;
+    for (int32_t j = 0; j < n; ++j) {
+      const int8_t* br = b + j * k;
+      int32_t acc = 0;
+      for (int32_t t = 0; t < k; ++t) acc += (ar[t] - a_zero_point) * (br[t] - b_zero_point);
+      out[i * n + j] = static_cast<int8_t>(detail::output_stage(acc, rq, j));
+    }
+  }
+}
+
+}  // namespace kernels
+}  // namespace dpga

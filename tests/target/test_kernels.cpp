@@ -1,0 +1,286 @@
+// Reference kernels: each against a naive loop written from docs/fixed-point.md in this file
+// (padding read as the zero point, direct gather for the transposed conv, ...), on Philox data,
+// plus hand-checked known answers, plus one golden hash of all outputs that must be identical on
+// every architecture (x86-64 value committed; --print on Linux prints it).
+#include "dpga/dpga.h"
+#include "dpga_shared/crc32.h"
+#include "dpga_shared/fixed_point.h"
+#include "dpga_shared/philox.h"
+#include "harness.h"
+
+using namespace dpga;
+using namespace dpga::kernels;
+
+namespace {
+
+uint32_t g_hash = 0;
+void hash_bytes(const void* p, size_t n) { g_hash = crc32_update(g_hash, p, n); }
+
+// Deterministic int8 / int32 data.
+void fill_s8(int8_t* p, int32_t n, uint32_t stream, int32_t lo = -128, int32_t hi = 127) {
+  for (int32_t i = 0; i < n; i += 4) {
+    const Philox4x32 b = philox_block(77, static_cast<uint64_t>(i / 4), stream);
+    for (int32_t j = 0; j < 4 && i + j < n; ++j)
+      p[i + j] = static_cast<int8_t>(lo + static_cast<int32_t>(b.v[j] % static_cast<uint32_t>(hi - lo + 1)));
+  }
+}
+void fill_s32(int32_t* p, int32_t n, uint32_t stream, int32_t range) {
+  for (int32_t i = 0; i < n; ++i) {
+    const Philox4x32 b = philox_block(78, static_cast<uint64_t>(i), stream);
+    p[i] = static_cast<int32_t>(b.v[0] % static_cast<uint32_t>(2 * range + 1)) - range;
+  }
+}
+void fill_requant(int32_t* m, int32_t* s, int32_t n, uint32_t stream) {
+  for (int32_t i = 0; i < n; ++i) {
+    const Philox4x32 b = philox_block(79, static_cast<uint64_t>(i), stream);
+    m[i] = static_cast<int32_t>((b.v[0] >> 1) | 0x40000000u);
+    s[i] = -static_cast<int32_t>(6 + b.v[1] % 6u);  // scales 2^-7 .. 2^-12
+  }
+}
+
+int32_t ref_out(int32_t acc, const Requant& rq, int32_t c) {
+  int64_t v = static_cast<int64_t>(fx::requantize(acc, rq.multiplier[c * rq.channel_stride], rq.shift[c * rq.channel_stride])) +
+              rq.out_zero_point;
+  return static_cast<int32_t>(v < rq.act_min ? rq.act_min : (v > rq.act_max ? rq.act_max : v));
+}
+
+int32_t g_m[64], g_s[64];
+
+void test_conv2d() {
+  static int8_t in[9 * 11 * 5], w[8 * 3 * 3 * 5], out[5 * 6 * 8];
+  static int32_t bias[8];
+  fill_s8(in, sizeof in, 1);
+  fill_s8(w, sizeof w, 2, -127, 127);
+  fill_s32(bias, 8, 3, 2000);
+  fill_requant(g_m, g_s, 8, 4);
+  Conv2dDims d{9, 11, 5, 5, 6, 8, 3, 3, 2, 2, 1, 1};
+  const Requant rq{g_m, g_s, 1, -5, -128, 127};
+  const int32_t zp = 7;
+  conv2d_s8(in, zp, d, w, bias, rq, out);
+  int32_t mismatches = 0;
+  for (int32_t oy = 0; oy < d.out_h; ++oy)
+    for (int32_t ox = 0; ox < d.out_w; ++ox)
+      for (int32_t oc = 0; oc < d.out_c; ++oc) {
+        int32_t acc = bias[oc];
+        for (int32_t ky = 0; ky < 3; ++ky)
+          for (int32_t kx = 0; kx < 3; ++kx)
+            for (int32_t ic = 0; ic < 5; ++ic) {
+              const int32_t iy = oy * 2 - 1 + ky, ix = ox * 2 - 1 + kx;
+              const bool inside = iy >= 0 && iy < 9 && ix >= 0 && ix < 11;
+              const int32_t x = inside ? in[(iy * 11 + ix) * 5 + ic] : zp;  // padding = zero point
+              acc += (x - zp) * w[((oc * 3 + ky) * 3 + kx) * 5 + ic];
+            }
+        mismatches += out[(oy * 6 + ox) * 8 + oc] != ref_out(acc, rq, oc);
+      }
+  DPGA_CHECK_EQ(mismatches, 0);
+  hash_bytes(out, sizeof out);
+}
+
+void test_conv1d_and_transpose() {
+  static int8_t in[16 * 6], w[4 * 5 * 6], out[16 * 4], wt[4 * 4 * 6], outt[32 * 4];
+  static int32_t bias[4], scratch[32 * 4];
+  fill_s8(in, sizeof in, 5);
+  fill_s8(w, sizeof w, 6, -127, 127);
+  fill_s8(wt, sizeof wt, 7, -127, 127);
+  fill_s32(bias, 4, 8, 500);
+  fill_requant(g_m, g_s, 4, 9);
+  const Requant rq{g_m, g_s, 1, 3, -128, 127};
+  conv1d_s8(in, -2, 16, 6, w, bias, 16, 4, 5, 1, 2, rq, out);  // U-Net Conv1d k5 pad 2
+  int32_t mismatches = 0;
+  for (int32_t t = 0; t < 16; ++t)
+    for (int32_t oc = 0; oc < 4; ++oc) {
+      int32_t acc = bias[oc];
+      for (int32_t j = 0; j < 5; ++j) {
+        const int32_t i = t + j - 2;
+        if (i < 0 || i >= 16) continue;
+        for (int32_t c = 0; c < 6; ++c) acc += (in[i * 6 + c] + 2) * w[(oc * 5 + j) * 6 + c];
+      }
+      mismatches += out[t * 4 + oc] != ref_out(acc, rq, oc);
+    }
+  // Upsample1d = ConvTranspose1d(k 4, stride 2, pad 1): 16 -> 32. Reference gathers per output.
+  conv_transpose1d_s8(in, -2, 16, 6, wt, bias, 32, 4, 4, 2, 1, rq, scratch, outt);
+  for (int32_t t = 0; t < 32; ++t)
+    for (int32_t oc = 0; oc < 4; ++oc) {
+      int32_t acc = bias[oc];
+      for (int32_t j = 0; j < 4; ++j) {
+        const int32_t num = t + 1 - j;  // t = 2 i + j - 1
+        if (num < 0 || (num & 1) != 0 || num / 2 >= 16) continue;
+        for (int32_t c = 0; c < 6; ++c) acc += (in[(num / 2) * 6 + c] + 2) * wt[(oc * 4 + j) * 6 + c];
+      }
+      mismatches += outt[t * 4 + oc] != ref_out(acc, rq, oc);
+    }
+  DPGA_CHECK_EQ(mismatches, 0);
+  hash_bytes(out, sizeof out);
+  hash_bytes(outt, sizeof outt);
+}
+
+void test_linear_matmul() {
+  static int8_t in[3 * 40], w[24 * 40], out[3 * 24], b[5 * 40], mm[3 * 5];
+  static int32_t bias[24];
+  fill_s8(in, sizeof in, 10);
+  fill_s8(w, sizeof w, 11, -127, 127);
+  fill_s8(b, sizeof b, 12);
+  fill_s32(bias, 24, 13, 3000);
+  fill_requant(g_m, g_s, 24, 14);
+  const Requant rq{g_m, g_s, 1, 0, 0, 127};  // fused ReLU: act_min = zero point
+  linear_s8(in, 11, 3, 40, w, bias, 24, rq, out);
+  int32_t mismatches = 0;
+  for (int32_t r = 0; r < 3; ++r)
+    for (int32_t o = 0; o < 24; ++o) {
+      int32_t acc = bias[o];
+      for (int32_t i = 0; i < 40; ++i) acc += (in[r * 40 + i] - 11) * w[o * 40 + i];
+      mismatches += out[r * 24 + o] != ref_out(acc, rq, o);
+    }
+  const Requant rq1{g_m, g_s, 0, -3, -128, 127};  // per tensor
+  matmul_s8(in, 4, b, -9, 3, 5, 40, rq1, mm);
+  for (int32_t i = 0; i < 3; ++i)
+    for (int32_t j = 0; j < 5; ++j) {
+      int32_t acc = 0;
+      for (int32_t t = 0; t < 40; ++t) acc += (in[i * 40 + t] - 4) * (b[j * 40 + t] + 9);
+      mismatches += mm[i * 5 + j] != ref_out(acc, rq1, 0);
+    }
+  DPGA_CHECK_EQ(mismatches, 0);
+  hash_bytes(out, sizeof out);
+  hash_bytes(mm, sizeof mm);
+}
+
+void test_elementwise() {
+  static int8_t a[200], b[200], out[200], row[20];
+  fill_s8(a, 200, 15);
+  fill_s8(b, 200, 16);
+  fill_s8(row, 20, 17);
+  // Known answer: equal scales 0.1 in, out 0.2: (x1 - 0) * 0.1 + (x2 - 0) * 0.1 = out * 0.2.
+  // TFLite parameters: twice_max = 0.2, real1 = real2 = 0.5, real_out = 0.2 / (2^20 * 0.2) = 2^-20.
+  const AddParams p{0, 1 << 30, 0, 0, 1 << 30, 0, 20, 1 << 30, -19, 0, -128, 127};
+  const int8_t x1[3] = {10, -10, 127}, x2[3] = {30, -31, 127};
+  int8_t o3[3];
+  add_s8(x1, x2, 3, p, o3);
+  DPGA_CHECK_EQ(o3[0], 20);   // (10 + 30) / 2
+  DPGA_CHECK_EQ(o3[1], -21);  // -20.5 -> -21 (half away from zero)
+  DPGA_CHECK_EQ(o3[2], 127);
+  const AddParams q{3, 1518500250, 0, -7, 1073741824, 0, 20, 1431655765, -19, 5, -128, 127};
+  add_s8(a, b, 200, q, out);
+  hash_bytes(out, 200);
+  mul_s8(a, 2, row, -1, 10, 20, 0, 1 << 30, -6, 4, -128, 127, out);  // FiLM-style broadcast
+  int32_t mismatches = 0;
+  for (int32_t r = 0; r < 10; ++r)
+    for (int32_t c = 0; c < 20; ++c) {
+      int64_t v = fx::requantize((a[r * 20 + c] - 2) * (row[c] + 1), 1 << 30, -6) + 4;
+      v = v < -128 ? -128 : (v > 127 ? 127 : v);
+      mismatches += out[r * 20 + c] != v;
+    }
+  DPGA_CHECK_EQ(mismatches, 0);
+  hash_bytes(out, 200);
+  relu_s8(a, 200, -20, 100, out);
+  for (int32_t i = 0; i < 200; ++i) mismatches += out[i] != (a[i] < -20 ? -20 : (a[i] > 100 ? 100 : a[i]));
+  DPGA_CHECK_EQ(mismatches, 0);
+  hash_bytes(out, 200);
+}
+
+void test_pool_lut_softmax() {
+  static int8_t in[7 * 9 * 3], out[4 * 5 * 3], table[256];
+  fill_s8(in, sizeof in, 18);
+  maxpool2d_s8(in, 7, 9, 3, 3, 3, 2, 2, 1, 1, 4, 5, out);  // ResNet stem pool k3 s2 p1
+  int32_t mismatches = 0;
+  for (int32_t oy = 0; oy < 4; ++oy)
+    for (int32_t ox = 0; ox < 5; ++ox)
+      for (int32_t c = 0; c < 3; ++c) {
+        int32_t m = -128;
+        for (int32_t ky = 0; ky < 3; ++ky)
+          for (int32_t kx = 0; kx < 3; ++kx) {
+            const int32_t iy = 2 * oy - 1 + ky, ix = 2 * ox - 1 + kx;
+            if (iy >= 0 && iy < 7 && ix >= 0 && ix < 9 && in[(iy * 9 + ix) * 3 + c] > m) m = in[(iy * 9 + ix) * 3 + c];
+          }
+        mismatches += out[(oy * 5 + ox) * 3 + c] != m;
+      }
+  DPGA_CHECK_EQ(mismatches, 0);
+  hash_bytes(out, sizeof out);
+  for (int32_t i = 0; i < 256; ++i) table[i] = static_cast<int8_t>((i - 128) / 2);
+  lut_s8(in, 20, table, out);
+  for (int32_t i = 0; i < 20; ++i) mismatches += out[i] != in[i] / 2;
+  // int16 table: identity ramp t[i] = (i - 256) * 128 (clamped) interpolates to x exactly.
+  static int16_t t16[513], x16[64], y16[64];
+  for (int32_t i = 0; i < 513; ++i) t16[i] = fx::saturate_to_int16((i - 256) * 128);
+  for (int32_t i = 0; i < 64; ++i) x16[i] = static_cast<int16_t>(i * 1000 - 32000);
+  lut_s16(x16, 64, t16, y16);
+  for (int32_t i = 0; i < 64; ++i) mismatches += y16[i] != x16[i];
+  DPGA_CHECK_EQ(mismatches, 0);
+  // Softmax: exp table for a scale where one step = ln(2) / 16 (e halves every 16 steps).
+  static uint16_t exp_table[256];
+  exp_table[0] = 32768;
+  for (int32_t d = 1; d < 256; ++d) {
+    // 2^(-d/16) in Q15 by repeated multiplication with round(2^(-1/16) * 2^16) = 62757.
+    exp_table[d] = static_cast<uint16_t>((static_cast<uint32_t>(exp_table[d - 1]) * 62757u + 32768u) >> 16);
+  }
+  static int8_t scores[4 * 10];
+  static int16_t probs[4 * 10];
+  fill_s8(scores, sizeof scores, 19);
+  softmax_s8_s16(scores, 4, 10, exp_table, probs);
+  for (int32_t r = 0; r < 4; ++r) {
+    int32_t sum = 0;
+    for (int32_t c = 0; c < 10; ++c) sum += probs[r * 10 + c];
+    DPGA_CHECK(sum > 32768 - 12 && sum < 32768 + 12);  // rows sum to 1 within rounding
+  }
+  const int8_t two[2] = {5, 5};
+  int16_t p2[2];
+  softmax_s8_s16(two, 1, 2, exp_table, p2);
+  DPGA_CHECK_EQ(p2[0], 16384);
+  DPGA_CHECK_EQ(p2[1], 16384);
+  hash_bytes(probs, sizeof probs);
+}
+
+void test_norms() {
+  static int8_t in[16 * 8], out[16 * 8];
+  static int16_t out16[16 * 8], gamma[8];
+  static int32_t beta[8];
+  fill_s8(in, sizeof in, 20);
+  for (int32_t c = 0; c < 8; ++c) {
+    gamma[c] = static_cast<int16_t>(1 << 10);  // 1.0 in Q10
+    beta[c] = 0;
+    g_m[c] = 1 << 30;
+    g_s[c] = -14;  // z (Q11) * gamma (Q10) = Q21, x 0.5 x 2^-14 -> Q6: 64 per unit
+  }
+  const NormParams p{-3, 2, 0, gamma, beta};
+  const Requant rq{g_m, g_s, 1, 0, -128, 127};
+  group_norm_s8(in, 16, 8, p, rq, out);
+  group_norm_s8_s16(in, 16, 8, p, Requant{g_m, g_s, 1, 0, -32768, 32767}, out16);
+  // Normalised output (Q6, 64 values per group): mean ~ 0 and mean square ~ 1.
+  for (int32_t g = 0; g < 2; ++g) {
+    int32_t s1 = 0, s2 = 0;
+    for (int32_t t = 0; t < 16; ++t)
+      for (int32_t c = 4 * g; c < 4 * g + 4; ++c) {
+        s1 += out16[t * 8 + c];
+        s2 += out16[t * 8 + c] * out16[t * 8 + c];
+      }
+    DPGA_CHECK(s1 > -64 * 4 && s1 < 64 * 4);  // |mean| < 1/16 unit (rounding only)
+    DPGA_CHECK(s2 > 64 * 64 * 64 * 99 / 100 && s2 < 64 * 64 * 64 * 101 / 100);  // variance 1 +- 1 %
+  }
+  hash_bytes(out, sizeof out);
+  hash_bytes(out16, sizeof out16);
+}
+
+constexpr uint32_t kKernelsHash = 0xa09679ecu;  // x86-64
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  test_conv2d();
+  test_conv1d_and_transpose();
+  test_linear_matmul();
+  test_elementwise();
+  test_pool_lut_softmax();
+  test_norms();
+#if defined(__linux__)
+  if (argc > 1 && argv[1][0] == '-') {
+    harness::print("kernels ");
+    harness::print_hex32(g_hash);
+    harness::print("\n");
+    return 0;
+  }
+#else
+  (void)argc;
+  (void)argv;
+#endif
+  harness::check_hash(g_hash, kKernelsHash, "kernels_hash");
+  return harness::finish();
+}
