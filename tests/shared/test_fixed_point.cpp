@@ -61,7 +61,7 @@ TEST(FixedPoint, RequantizeIsTheDocumentedDoubleRounding) {
     const bool shift_fits = std::fabs(std::ldexp(static_cast<long double>(acc), q.shift > 0 ? q.shift : 0)) < 2147483647.0L;
     if (shift_fits) ASSERT_LE(std::fabs(got - exact), 1.0L) << acc << " " << real;
     const int32_t left = q.shift > 0 ? q.shift : 0, right = q.shift > 0 ? 0 : -q.shift;
-    const int64_t shifted = std::max<int64_t>(kInt32Min, std::min<int64_t>(kInt32Max, int64_t{acc} << left));
+    const int64_t shifted = std::max<int64_t>(kInt32Min, std::min<int64_t>(kInt32Max, int64_t{acc} * (int64_t{1} << left)));
     ASSERT_EQ(got, rounding_divide_by_pot(sat_rounding_doubling_high_mul(static_cast<int32_t>(shifted), q.multiplier), right));
   }
 }
