@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
+#include <ctime>
 #include <filesystem>
 
 #include "cli/bench.h"
@@ -18,6 +19,8 @@ namespace {
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+// Process CPU seconds: on a shared machine the wall clock also counts other people's work.
+double cpu_seconds() { return static_cast<double>(std::clock()) / CLOCKS_PER_SEC; }
 
 // A smooth textured background with a moving textured disc, 128x96 (like the tests' sequences).
 data::Episode synthetic_episode(int steps) {
@@ -86,17 +89,21 @@ nlohmann::json run_dataset_io(const BenchOptions& o) {
   for (int level : {0, 1, 2, 4, 6}) {
     const std::string path = (dir / ("d" + std::to_string(level) + ".hdf5")).string();
     auto t0 = Clock::now();
+    double c0 = cpu_seconds();
     data::write_dataset(path, eps, data::DatasetWriteOptions{level});
-    const double tw = seconds_since(t0);
+    const double tw = seconds_since(t0), cw = cpu_seconds() - c0;
     t0 = Clock::now();
+    c0 = cpu_seconds();
     std::vector<data::Episode> back = data::read_dataset(path);
-    const double tr = seconds_since(t0);
+    const double tr = seconds_since(t0), cr = cpu_seconds() - c0;
     const double mib = fs::file_size(path) / 1048576.0;
     levels.push_back({{"deflate", level},
                       {"file_mib", mib},
                       {"ratio", image_mib / mib},
                       {"write_image_mib_per_s", image_mib / tw},
-                      {"read_image_mib_per_s", image_mib / tr}});
+                      {"read_image_mib_per_s", image_mib / tr},
+                      {"write_image_mib_per_cpu_s", image_mib / cw},
+                      {"read_image_mib_per_cpu_s", image_mib / cr}});
   }
   fs::remove_all(dir);
   out["levels"] = levels;
@@ -109,6 +116,7 @@ nlohmann::json run_lk_track(const BenchOptions& o) {
   std::vector<data::Episode> eps = bench_episodes(o, source);
   int64_t frames = 0;
   auto t0 = Clock::now();
+  const double c0 = cpu_seconds();
   for (data::Episode& ep : eps)
     for (int c = 0; c < static_cast<int>(ep.cameras.size()); ++c) {
       data::FirstFrameClicks clicks(ep.keypoints.size());
@@ -119,8 +127,8 @@ nlohmann::json run_lk_track(const BenchOptions& o) {
       data::annotate_camera(ep, c, clicks, data::TrackerParams{});
       frames += ep.num_steps();
     }
-  const double s = seconds_since(t0);
-  return {{"frames_from", source}, {"frames", frames}, {"frames_per_s", frames / s},
+  const double s = seconds_since(t0), cs = cpu_seconds() - c0;
+  return {{"frames_from", source}, {"frames", frames}, {"frames_per_s", frames / s}, {"frames_per_cpu_s", frames / cs},
           {"width", eps[0].cameras[0].width}, {"height", eps[0].cameras[0].height}};
 }
 
