@@ -27,3 +27,5 @@ endfunction()
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/example_firmware.cpp)
   dpga_target_executable(dpga_example_firmware SOURCES example_firmware.cpp)
 endif()
+# Benchmark: on Cortex-M run with -icount shift=0 so ticks count instructions (docs/target.md).
+dpga_target_executable(dpga_bench_firmware SOURCES bench_firmware.cpp)

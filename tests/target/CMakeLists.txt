@@ -26,3 +26,16 @@ endif()
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/nm/CMakeLists.txt)
   add_subdirectory(nm)
 endif()
+
+# Speed figures on Cortex-M: the bench under the same emulator plus -icount shift=0 (1 virtual ns
+# per instruction), failing if a tracker step exceeds its instruction budget.
+if(DPGA_PORT STREQUAL "cortex-m" AND TARGET dpga_bench_firmware)
+  set(_emu ${CMAKE_CROSSCOMPILING_EMULATOR})
+  list(FIND _emu "-kernel" _k)
+  if(_k GREATER -1)
+    list(INSERT _emu ${_k} -icount shift=0)
+    add_test(NAME target_bench_firmware COMMAND ${_emu} $<TARGET_FILE:dpga_bench_firmware>)
+    set_tests_properties(target_bench_firmware PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77 LABELS "target;bench"
+      PASS_REGULAR_EXPRESSION "bench done" FAIL_REGULAR_EXPRESSION "FAIL|SKIP")
+  endif()
+endif()

@@ -24,7 +24,38 @@ void dpga_reset_handler();
 void dpga_reset_c();
 void dpga_fault_handler();
 void dpga_default_handler();
+void dpga_systick_handler();
 }
+
+namespace {
+// SysTick registers (ARMv7-M architecture, System Control Space).
+volatile uint32_t* const kSystCsr = reinterpret_cast<volatile uint32_t*>(0xE000E010u);
+volatile uint32_t* const kSystRvr = reinterpret_cast<volatile uint32_t*>(0xE000E014u);
+volatile uint32_t* const kSystCvr = reinterpret_cast<volatile uint32_t*>(0xE000E018u);
+volatile uint32_t* const kIcsr = reinterpret_cast<volatile uint32_t*>(0xE000ED04u);
+constexpr uint32_t kIcsrPendStSet = 1u << 26;
+constexpr uint32_t kSysTickReload = 0x00FFFFFFu;
+volatile uint32_t g_systick_wraps = 0;
+// The mps2 boards' processor clock as QEMU models it (SYSCLK, hw/arm/mps2.c).
+constexpr uint32_t kCoreClockHz = 25000000u;
+}  // namespace
+
+extern "C" void dpga_systick_handler() { g_systick_wraps = g_systick_wraps + 1; }
+
+extern "C" uint64_t dpga_port_ticks() {
+  uint32_t wraps, value;
+  bool pending;
+  do {
+    wraps = g_systick_wraps;
+    value = *kSystCvr;
+    pending = (*kIcsr & kIcsrPendStSet) != 0;
+  } while (wraps != g_systick_wraps);
+  // The counter reloaded but its interrupt has not run yet: count that wrap here.
+  if (pending && value > kSysTickReload / 2) ++wraps;
+  return (static_cast<uint64_t>(wraps) << 24) + (kSysTickReload - (value & kSysTickReload));
+}
+
+extern "C" uint32_t dpga_port_tick_hz() { return kCoreClockHz; }
 
 extern "C" void dpga_port_write(const char* text, size_t n) {
   char chunk[129];
@@ -63,6 +94,12 @@ extern "C" __attribute__((noreturn, used)) void dpga_reset_c() {
                                                reinterpret_cast<uint8_t*>(__bss_start__)));
   for (void (**f)() = __preinit_array_start; f < __preinit_array_end; ++f) (*f)();
   for (void (**f)() = __init_array_start; f < __init_array_end; ++f) (*f)();
+  *kSystRvr = kSysTickReload;
+  *kSystCvr = 0;
+  *kSystCsr = 7u;  // enable, interrupt on wrap, processor clock
+  while (*kSystCvr == 0) {
+  }  // first reload: from here ticks count up from ~0
+  g_systick_wraps = 0;
   const int status = main();
   dpga::semihosting::exit(status);
 }
@@ -94,5 +131,5 @@ __attribute__((section(".isr_vector"), used)) const Handler kVectorTable[16] = {
     dpga_default_handler,  // DebugMonitor
     nullptr,
     dpga_default_handler,  // PendSV
-    dpga_default_handler,  // SysTick
+    dpga_systick_handler,  // SysTick
 };

@@ -10,6 +10,13 @@
 extern "C" {
 // Writes n bytes of text to the console (stdout / semihosting).
 void dpga_port_write(const char* text, size_t n);
+
+// A free-running tick counter for benchmarks and its rate in Hz: CLOCK_MONOTONIC nanoseconds on
+// Linux; on Cortex-M the SysTick (processor clock, 24-bit, wraps counted in its interrupt),
+// started by the reset handler. Under qemu-system-arm -icount shift=0 one instruction advances
+// virtual time by 1 ns, so ticks convert to instructions (the bench calibrates the ratio).
+uint64_t dpga_port_ticks();
+uint32_t dpga_port_tick_hz();
 }
 
 #endif

@@ -1,0 +1,126 @@
+// Speed figures on the board (or its emulator): ticks per tracker step (2 keypoints, 128 x 96,
+// default config, pyramid build included), per RGB -> gray conversion, per reference-kernel call
+// of m7-like shapes. On Cortex-M under `qemu-system-arm ... -icount shift=0` it first calibrates
+// instructions per tick with a loop of known length, then prints instruction counts.
+// Test: target_bench_firmware (cortex-m builds) fails if a tracker step exceeds its budget.
+#include <stdint.h>
+
+#include "dpga/dpga.h"
+#include "dpga_example_scene.h"
+#include "dpga_port.h"
+
+namespace {
+
+constexpr int32_t kWidth = 128, kHeight = 96;
+uint8_t g_rgb[kWidth * kHeight * 3];
+uint8_t g_gray[kWidth * kHeight];
+uint8_t g_state[48 * 1024];
+int8_t g_act_in[32 * 24 * 16];
+int8_t g_act_out[32 * 24 * 32];
+int8_t g_weights[32 * 3 * 3 * 16];
+int32_t g_mult[32], g_shift[32];
+
+void print(const char* s) {
+  size_t n = 0;
+  while (s[n] != 0) ++n;
+  dpga_port_write(s, n);
+}
+void print_u64(uint64_t v) {
+  char buf[21];
+  int n = 0;
+  do { buf[20 - n++] = static_cast<char>('0' + v % 10u); v /= 10u; } while (v != 0);
+  dpga_port_write(buf + 21 - n, static_cast<size_t>(n));
+}
+
+#if defined(__arm__) && !defined(__linux__)
+// 2 instructions per iteration (subs + bne), so 2 * n instructions in total.
+__attribute__((noinline)) void known_loop(uint32_t n) {
+  __asm__ volatile("1: subs %0, %0, #1\n bne 1b\n" : "+r"(n) : : "cc");
+}
+#endif
+
+// Ticks -> instructions x 1000 per tick (Cortex-M under -icount shift=0), 0 elsewhere.
+uint64_t calibrate_milli_instructions_per_tick() {
+#if defined(__arm__) && !defined(__linux__)
+  const uint32_t n = 2000000;
+  const uint64_t t0 = dpga_port_ticks();
+  known_loop(n);
+  const uint64_t dt = dpga_port_ticks() - t0;
+  return dt == 0 ? 0 : (uint64_t{2} * n * 1000u + dt / 2) / dt;
+#else
+  return 0;
+#endif
+}
+
+void report(const char* what, uint64_t ticks, uint64_t milli_ipt) {
+  print(what);
+  print(": ");
+  print_u64(ticks);
+  print(" ticks");
+  if (milli_ipt != 0) {
+    print(", ~");
+    print_u64((ticks * milli_ipt + 500u) / 1000u);
+    print(" instructions");
+  }
+  print("\n");
+}
+
+}  // namespace
+
+int main() {
+  const uint64_t milli_ipt = calibrate_milli_instructions_per_tick();
+  if (milli_ipt != 0) {
+    print("calibration: ");
+    print_u64(milli_ipt);
+    print(" milli-instructions per tick\n");
+  }
+  for (int32_t y = 0; y < kHeight; ++y)
+    for (int32_t x = 0; x < kWidth; ++x) {
+      const uint8_t v = dpga::example::scene_pixel(x * 256, y * 256);
+      g_rgb[3 * (y * kWidth + x)] = v;
+      g_rgb[3 * (y * kWidth + x) + 1] = v;
+      g_rgb[3 * (y * kWidth + x) + 2] = v;
+    }
+  uint64_t t0 = dpga_port_ticks();
+  dpga::rgb_to_gray(g_rgb, kWidth, kHeight, 3 * kWidth, g_gray, kWidth);
+  report("rgb_to_gray 128x96", dpga_port_ticks() - t0, milli_ipt);
+
+  const dpga::TrackerConfig cfg = dpga::tracker_default_config(kWidth, kHeight);
+  dpga::Tracker tracker;
+  if (dpga::tracker_init(&tracker, cfg, g_state, sizeof g_state) != dpga::kOk) return 1;
+  t0 = dpga_port_ticks();
+  dpga::tracker_set_reference(&tracker, g_gray, kWidth);
+  report("tracker_set_reference (pyramid)", dpga_port_ticks() - t0, milli_ipt);
+  dpga::TrackPoint kp[2] = {{50 << 16, 40 << 16}, {90 << 16, 60 << 16}};
+  uint64_t worst = 0, total = 0;
+  for (int32_t step = 1; step <= 4; ++step) {
+    dpga::example::render_frame(g_gray, kWidth, kHeight, 160 * step, 90 * step);
+    uint8_t st[2];
+    t0 = dpga_port_ticks();
+    dpga::tracker_track(&tracker, g_gray, kWidth, kp, kp, st, nullptr, 2);
+    const uint64_t dt = dpga_port_ticks() - t0;
+    total += dt;
+    worst = dt > worst ? dt : worst;
+  }
+  report("tracker_track, 2 keypoints (mean of 4)", total / 4, milli_ipt);
+  report("tracker_track, 2 keypoints (worst)", worst, milli_ipt);
+
+  // One m7-like backbone conv: 32x24x16 -> 32x24x32, 3x3 (3.5 M MACs).
+  for (int32_t c = 0; c < 32; ++c) {
+    g_mult[c] = 1 << 30;
+    g_shift[c] = -8;
+  }
+  dpga::kernels::Conv2dDims d{24, 32, 16, 24, 32, 32, 3, 3, 1, 1, 1, 1};
+  const dpga::kernels::Requant rq{g_mult, g_shift, 1, 0, -128, 127};
+  t0 = dpga_port_ticks();
+  dpga::kernels::conv2d_s8(g_act_in, 0, d, g_weights, nullptr, rq, g_act_out);
+  report("conv2d_s8 32x24x16->32 3x3 (3538944 MACs)", dpga_port_ticks() - t0, milli_ipt);
+
+  // Budget check (instructions, only where they are measured): a tracker step <= 4 M.
+  if (milli_ipt != 0 && worst * milli_ipt / 1000u > 4000000u) {
+    print("FAIL: tracker step over its 4 M instruction budget\n");
+    return 1;
+  }
+  print("bench done\n");
+  return 0;
+}
