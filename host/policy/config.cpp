@@ -64,7 +64,6 @@ PolicyConfig PolicyConfig::from_json(const json& j) {
   r.get("action_dim", c.action_dim);
   {
     Reader b(r.sub("backbone"), "backbone");
-    b.get("stem_width", c.backbone.stem_width);
     b.get("stage_widths", c.backbone.stage_widths);
     b.get("blocks_per_stage", c.backbone.blocks_per_stage);
     b.done();
@@ -126,8 +125,7 @@ PolicyConfig PolicyConfig::from_json(const json& j) {
   for (auto [v, k] : {std::pair{c.image_width, "image_width"}, {c.image_height, "image_height"},
                       {c.obs_horizon, "obs_horizon"}, {c.action_horizon, "action_horizon"},
                       {c.action_execute, "action_execute"}, {c.state_dim, "state_dim"},
-                      {c.action_dim, "action_dim"}, {c.backbone.stem_width, "backbone.stem_width"},
-                      {c.backbone.blocks_per_stage, "backbone.blocks_per_stage"},
+                      {c.action_dim, "action_dim"}, {c.backbone.blocks_per_stage, "backbone.blocks_per_stage"},
                       {c.attention.d_model, "attention.d_model"}, {c.attention.heads, "attention.heads"},
                       {c.attention.ffn_dim, "attention.ffn_dim"},
                       {c.attention.keypoints_per_camera, "attention.keypoints_per_camera"},
@@ -179,8 +177,7 @@ json PolicyConfig::to_json() const {
               {"state_dim", state_dim},
               {"action_dim", action_dim},
               {"backbone",
-               {{"stem_width", backbone.stem_width},
-                {"stage_widths", backbone.stage_widths},
+               {{"stage_widths", backbone.stage_widths},
                 {"blocks_per_stage", backbone.blocks_per_stage}}},
               {"attention",
                {{"d_model", attention.d_model},

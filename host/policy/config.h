@@ -10,8 +10,9 @@
 namespace dpga::policy {
 
 struct BackboneConfig {
-  int stem_width = 16;                 // 7x7/2 conv + 3x3/2 max-pool (stride 4)
-  std::vector<int> stage_widths;       // ResNet BasicBlock stages; the first keeps stride, others /2
+  // 7x7/2 stem conv (width = stage_widths[0]) + 3x3/2 max-pool (stride 4), then ResNet
+  // BasicBlock stages; the first keeps the stride, each further one halves the resolution.
+  std::vector<int> stage_widths;
   int blocks_per_stage = 2;            // 2 = ResNet-18 topology
   int stride() const { return 4 << (static_cast<int>(stage_widths.size()) - 1); }
 };
