@@ -1,0 +1,100 @@
+// The fixed-point tracker vs OpenCV on recorded episodes (`dpga record` HDF5 datasets): from
+// each keypoint's projected truth in the first frame, both trackers follow it through every
+// frame of camera 0; medians over all tracked (keypoint, frame) pairs must satisfy the same
+// bounds as on the synthetic sequences: disagreement <= 0.25 px and error vs the projected
+// truth no more than 0.2 px worse than OpenCV's.
+// Dataset: $DPGA_TRACKER_DATASET, else tests/golden/tracker_episodes.h5; skipped, with the
+// reason, when neither exists (no recorded dataset is committed yet: `dpga record` is pending).
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include <opencv2/imgproc.hpp>
+#include <opencv2/video/tracking.hpp>
+
+#include "data/dataset.h"
+#include "dpga/dpga.h"
+
+namespace {
+
+std::string dataset_path() {
+  if (const char* env = std::getenv("DPGA_TRACKER_DATASET")) return env;
+  return "tests/golden/tracker_episodes.h5";
+}
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v.empty() ? NAN : v[v.size() / 2];
+}
+
+}  // namespace
+
+TEST(TrackerEpisodes, AgreesWithOpenCVOnRecordedEpisodes) {
+  const std::string path = dataset_path();
+  if (!std::ifstream(path).good()) {
+    GTEST_SKIP() << "no recorded dataset at " << path << " (set DPGA_TRACKER_DATASET to a `dpga record` file)";
+  }
+  const std::vector<dpga::data::Episode> episodes = dpga::data::read_dataset(path);
+  ASSERT_FALSE(episodes.empty());
+  std::vector<double> dis, err_fx, err_cv;
+  int lost_fx = 0, lost_cv = 0, total = 0;
+  for (const auto& ep : episodes) {
+    const auto& cam = ep.cameras[0];
+    const int w = cam.width, h = cam.height, K = ep.num_keypoints();
+    const auto& truth = ep.camera_keypoints[0].truth;
+    dpga::TrackerConfig cfg = dpga::tracker_default_config(w, h);
+    std::vector<uint8_t> state(dpga::tracker_state_size(cfg));
+    dpga::Tracker tracker;
+    ASSERT_EQ(dpga::tracker_init(&tracker, cfg, state.data(), state.size()), dpga::kOk);
+    std::vector<uint8_t> gray(static_cast<size_t>(w) * h), prev_gray;
+    ASSERT_EQ(dpga::rgb_to_gray(ep.frame(0, 0), w, h, 3 * w, gray.data(), w), dpga::kOk);
+    ASSERT_EQ(dpga::tracker_set_reference(&tracker, gray.data(), w), dpga::kOk);
+    std::vector<dpga::TrackPoint> fx(K);
+    std::vector<cv::Point2f> cvp(K);
+    std::vector<bool> alive_fx(K, true), alive_cv(K, true);
+    for (int k = 0; k < K; ++k) {
+      fx[k] = {static_cast<int32_t>(std::lround(truth(0, 2 * k) * 65536)),
+               static_cast<int32_t>(std::lround(truth(0, 2 * k + 1) * 65536))};
+      cvp[k] = cv::Point2f(static_cast<float>(truth(0, 2 * k)), static_cast<float>(truth(0, 2 * k + 1)));
+    }
+    for (int t = 1; t < ep.num_steps(); ++t) {
+      prev_gray = gray;
+      ASSERT_EQ(dpga::rgb_to_gray(ep.frame(0, t), w, h, 3 * w, gray.data(), w), dpga::kOk);
+      std::vector<uint8_t> st(K);
+      ASSERT_EQ(dpga::tracker_track(&tracker, gray.data(), w, fx.data(), fx.data(), st.data(), nullptr, K), dpga::kOk);
+      std::vector<cv::Point2f> cvn;
+      std::vector<uchar> cs;
+      std::vector<float> ce;
+      cv::calcOpticalFlowPyrLK(cv::Mat(h, w, CV_8U, prev_gray.data()), cv::Mat(h, w, CV_8U, gray.data()), cvp, cvn, cs,
+                               ce, cv::Size(cfg.window, cfg.window), cfg.max_level,
+                               cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 30, 0.01), 0, 1e-4);
+      cvp = cvn;
+      for (int k = 0; k < K; ++k) {
+        const double tx = truth(t, 2 * k), ty = truth(t, 2 * k + 1);
+        if (!(tx > 8 && tx < w - 8 && ty > 8 && ty < h - 8)) continue;
+        ++total;
+        alive_fx[k] = alive_fx[k] && st[k] == dpga::kTrackOk;
+        alive_cv[k] = alive_cv[k] && cs[k] != 0;
+        lost_fx += !alive_fx[k];
+        lost_cv += !alive_cv[k];
+        if (!alive_fx[k] || !alive_cv[k]) continue;
+        const double x = fx[k].x / 65536.0, y = fx[k].y / 65536.0;
+        dis.push_back(std::hypot(x - cvp[k].x, y - cvp[k].y));
+        err_fx.push_back(std::hypot(x - tx, y - ty));
+        err_cv.push_back(std::hypot(cvp[k].x - tx, cvp[k].y - ty));
+      }
+    }
+  }
+  ASSERT_FALSE(dis.empty());
+  std::printf("recorded episodes: %zu comparisons, median disagreement %.4f px, median error fixed %.4f px, "
+              "OpenCV %.4f px; lost fixed %d, OpenCV %d of %d\n",
+              dis.size(), median(dis), median(err_fx), median(err_cv), lost_fx, lost_cv, total);
+  EXPECT_LE(median(dis), 0.25);
+  EXPECT_LE(median(err_fx), median(err_cv) + 0.2);
+}
