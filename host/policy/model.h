@@ -51,6 +51,12 @@ struct StepNoise {
   uint64_t dropout_seed = 0;
 };
 
+// Wall time spent per stage since the last reset_stage_times(), forward + backward, for the
+// training benchmark's split (backbone / transformer incl. head and override path / U-Net).
+struct StageTimes {
+  double backbone_s = 0, transformer_s = 0, unet_s = 0;
+};
+
 class Model {
  public:
   virtual ~Model() = default;
@@ -77,6 +83,9 @@ class Model {
   virtual int cond_dim() const = 0;
   // Denoiser: eps [Ta, Da] for the noisy chunk x [Ta, Da] at diffusion timestep t.
   virtual void predict_eps(const float* x, int t, const float* cond, float* eps) = 0;
+
+  virtual StageTimes stage_times() const = 0;
+  virtual void reset_stage_times() = 0;
 };
 
 }  // namespace dpga::policy
