@@ -53,6 +53,18 @@ void run() {
   const std::string out = args.out.empty() ? args.dataset : args.out;
   DatasetWriter writer(out, DatasetWriteOptions{args.deflate});
 
+  const nlohmann::json provenance = {
+      {"mode", args.oracle ? "oracle" : "interactive"},
+      {"click_noise_px", args.oracle ? args.click.noise_px : 0.0},
+      {"seed", args.click.seed},
+      {"tracker", "opencv calcOpticalFlowPyrLK"},
+      {"window", args.tracker.window},
+      {"levels", args.tracker.levels},
+      {"iterations", args.tracker.max_iterations},
+      {"fb_threshold_px", args.tracker.fb_threshold},
+      {"min_eig", args.tracker.min_eig},
+      {"border_px", args.tracker.border},
+      {"color", args.tracker.color}};
   TrackReport report;
   int clicked = 0, skipped = 0;
   Progress progress("annotate", info.num_episodes);
@@ -73,6 +85,7 @@ void run() {
       for (const auto& k : clicks) (k ? clicked : skipped)++;
       annotate_camera(ep, c, clicks, args.tracker);
     }
+    ep.annotation_provenance = provenance.dump();
     report.add(ep);
     writer.append(ep);
     progress.update(i + 1);
@@ -90,12 +103,7 @@ void run() {
                         {"mode", args.oracle ? "oracle" : "interactive"},
                         {"click_noise_px", args.click.noise_px},
                         {"seed", args.click.seed},
-                        {"tracker",
-                         {{"window", args.tracker.window},
-                          {"levels", args.tracker.levels},
-                          {"fb_threshold_px", args.tracker.fb_threshold},
-                          {"min_eig", args.tracker.min_eig},
-                          {"color", args.tracker.color}}},
+                        {"annotation", provenance},
                         {"per_task", nlohmann::json::array()}};
     for (const TrackQuality& q : tasks) j["per_task"].push_back(q.to_json());
     std::printf("%s\n", j.dump(2).c_str());

@@ -89,6 +89,7 @@ void write_episode_group(hid_t data, int index, const Episode& ep, const Dataset
   }
 
   Handle kps = h5::create_group(g, "keypoints");
+  if (!ep.annotation_provenance.empty()) h5::write_attr_string(kps.get(), "annotation", ep.annotation_provenance);
   write_matrix(kps.get(), "world", ep.keypoints_world, {T, K, 3});
   for (size_t c = 0; c < ep.camera_keypoints.size(); ++c) {
     const CameraKeypoints& ck = ep.camera_keypoints[c];
@@ -288,6 +289,10 @@ Episode read_episode_from(const OpenDataset& d, int index) {
     h5::read_dataset(g, "obs/measured_joint_vel", H5T_NATIVE_DOUBLE, ep.joint_vel.data());
     ep.keypoints_world.resize(T, 3 * K);
     h5::read_dataset(g, "keypoints/world", H5T_NATIVE_DOUBLE, ep.keypoints_world.data());
+    {
+      Handle kps = h5::open_group(g, "keypoints");
+      if (h5::attr_exists(kps.get(), "annotation")) ep.annotation_provenance = h5::read_attr_string(kps.get(), "annotation");
+    }
     bool any_truth = false;
     for (bool b : L.has_truth) any_truth = any_truth || b;
     if (any_truth) ep.camera_keypoints.resize(L.cameras.size());

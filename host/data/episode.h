@@ -66,6 +66,9 @@ struct Episode {
   RowMatrixXd keypoints_world;             // T x 3K  3D truth [m], world frame
   std::vector<std::vector<uint8_t>> rgb;   // C x (T*H*W*3) uint8
   std::vector<CameraKeypoints> camera_keypoints;  // C
+  // How the annotation channels were made (JSON: mode, click noise, seed, tracker parameters),
+  // written by `dpga annotate`; empty when not annotated.
+  std::string annotation_provenance;
 
   int num_steps() const { return static_cast<int>(time.size()); }
   int num_keypoints() const { return static_cast<int>(keypoints.size()); }

@@ -91,6 +91,7 @@ TEST_F(Cli, AnnotateOracleInPlaceThenReport) {
   EXPECT_TRUE(read_dataset_info(demo).annotated);
   Episode ep = read_episode(demo, 0);
   EXPECT_EQ(ep.camera_keypoints[0].status[2], uint8_t(KeypointStatus::kTracked));
+  EXPECT_EQ(nlohmann::json::parse(ep.annotation_provenance)["mode"], "oracle");
   EXPECT_FALSE(fs::exists(demo + ".tmp." + std::to_string(::getpid())));
 
   r = run("dataset track-report " + demo + " --json");

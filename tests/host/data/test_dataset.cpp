@@ -43,6 +43,7 @@ Episode annotated_episode(uint64_t seed = 7, int steps = 12) {
   fill_projected_truth(ep);
   FirstFrameClicks clicks = {Eigen::Vector2d(40.0, 45.0), Eigen::Vector2d(100.25, 20.5)};
   annotate_camera(ep, 0, clicks, TrackerParams{});
+  ep.annotation_provenance = R"({"mode":"oracle","click_noise_px":0.5})";
   return ep;
 }
 
@@ -70,6 +71,7 @@ void expect_same_episode(const Episode& a, const Episode& b) {
   EXPECT_EQ(a.joint_vel, b.joint_vel);
   EXPECT_EQ(a.actions, b.actions);
   EXPECT_EQ(a.keypoints_world, b.keypoints_world);
+  EXPECT_EQ(a.annotation_provenance, b.annotation_provenance);
   ASSERT_EQ(a.cameras.size(), b.cameras.size());
   for (size_t c = 0; c < a.cameras.size(); ++c) {
     EXPECT_EQ(a.cameras[c].name, b.cameras[c].name);
