@@ -21,9 +21,9 @@ struct GripperSpec {
   static constexpr double tcp_z = 0.105;         // tool centre point: 5 mm inside the fingertips
   static constexpr double finger_mass = 0.05;    // kg
   static constexpr double palm_mass = 0.4;       // kg (added to link 6)
-  static constexpr double force = 25.0;          // closing force limit [N]
+  static constexpr double force = 15.0;          // closing force limit [N]
   static constexpr double speed = 0.15;          // finger speed limit [m/s]
-  static constexpr double mu = 2.0;              // finger pad friction
+  static constexpr double mu = 3.0;              // finger pad friction
 };
 
 class Arm {

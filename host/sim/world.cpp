@@ -86,7 +86,10 @@ void World::near_callback(void* data, dGeomID a, dGeomID b) {
 void World::step() {
   last_contacts_ = 0;
   dSpaceCollide(space_, this, &World::near_callback);
-  dWorldQuickStep(world_, opt_.physics_dt);
+  if (opt_.exact_solver)
+    dWorldStep(world_, opt_.physics_dt);
+  else
+    dWorldQuickStep(world_, opt_.physics_dt);
   dJointGroupEmpty(contact_group_);
   time_ += opt_.physics_dt;
 }

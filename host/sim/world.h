@@ -37,6 +37,7 @@ struct Visual {
 struct WorldOptions {
   double physics_dt = 0.002;  // s
   int solver_iterations = 40;
+  bool exact_solver = false;  // dWorldStep (LCP, exact); false: dWorldQuickStep (iterative)
   double gravity = -9.81;
 };
 
