@@ -3,30 +3,92 @@
 // (output, tap, input channel); padding taps are skipped, which equals reading the input zero
 // point because (zp - zp) * w = 0.
 #include "dpga/dpga.h"
+#include "dot_internal.h"
 #include "requant_internal.h"
 
 namespace dpga {
 namespace kernels {
 
-void conv2d_s8(const int8_t* in, int32_t in_zero_point, const Conv2dDims& d, const int8_t* weights,
-               const int32_t* bias, const Requant& rq, int8_t* out) {
+#if defined(DPGA_KERNELS_SIMD32)
+namespace {
+// Arm DSP path: the patch of one output (all taps, zero point subtracted, 0 for padding) is
+// gathered once as int16 and packed in SMLAD pairs, then reused by every output channel, four
+// (then two, then one) channels at a time. Same integer sums as the reference loop below.
+void conv2d_s8_paired(const int8_t* in, int32_t in_zero_point, const Conv2dDims& d, const int8_t* weights,
+                      const int32_t* bias, const Requant& rq, int8_t* out) {
+  const int32_t taps = d.k_h * d.k_w * d.in_c;
+  int16_t patch[detail::kMaxPairedTaps];
+  uint32_t pairs[detail::kMaxPairedTaps / 2];
   for (int32_t oy = 0; oy < d.out_h; ++oy) {
     for (int32_t ox = 0; ox < d.out_w; ++ox) {
       const int32_t iy0 = oy * d.stride_h - d.pad_top, ix0 = ox * d.stride_w - d.pad_left;
+      int16_t* p = patch;
+      for (int32_t ky = 0; ky < d.k_h; ++ky) {
+        const int32_t iy = iy0 + ky;
+        for (int32_t kx = 0; kx < d.k_w; ++kx, p += d.in_c) {
+          const int32_t ix = ix0 + kx;
+          if (iy < 0 || iy >= d.in_h || ix < 0 || ix >= d.in_w) {
+            for (int32_t ic = 0; ic < d.in_c; ++ic) p[ic] = 0;
+          } else {
+            const int8_t* x = in + (iy * d.in_w + ix) * d.in_c;
+            for (int32_t ic = 0; ic < d.in_c; ++ic) p[ic] = static_cast<int16_t>(x[ic] - in_zero_point);
+          }
+        }
+      }
+      detail::pack_pairs(patch, taps, pairs);
+      int8_t* o = out + (oy * d.out_w + ox) * d.out_c;
+      int32_t oc = 0;
+      for (; oc + 4 <= d.out_c; oc += 4) {
+        int32_t acc[4];
+        for (int32_t j = 0; j < 4; ++j) acc[j] = bias != nullptr ? bias[oc + j] : 0;
+        detail::dot4_paired(pairs, patch, taps, weights + oc * taps, taps, acc);
+        for (int32_t j = 0; j < 4; ++j) o[oc + j] = static_cast<int8_t>(detail::output_stage(acc[j], rq, oc + j));
+      }
+      for (; oc + 2 <= d.out_c; oc += 2) {
+        int32_t a = bias != nullptr ? bias[oc] : 0, b = bias != nullptr ? bias[oc + 1] : 0;
+        detail::dot2_paired(pairs, patch, taps, weights + oc * taps, weights + (oc + 1) * taps, &a, &b);
+        o[oc] = static_cast<int8_t>(detail::output_stage(a, rq, oc));
+        o[oc + 1] = static_cast<int8_t>(detail::output_stage(b, rq, oc + 1));
+      }
+      for (; oc < d.out_c; ++oc) {
+        const int32_t a = detail::dot_paired(pairs, patch, taps, weights + oc * taps, bias != nullptr ? bias[oc] : 0);
+        o[oc] = static_cast<int8_t>(detail::output_stage(a, rq, oc));
+      }
+    }
+  }
+}
+}  // namespace
+#endif
+
+void conv2d_s8(const int8_t* in, int32_t in_zero_point, const Conv2dDims& d, const int8_t* weights,
+               const int32_t* bias, const Requant& rq, int8_t* out) {
+#if defined(DPGA_KERNELS_SIMD32)
+  if (d.k_h * d.k_w * d.in_c <= detail::kMaxPairedTaps) {
+    conv2d_s8_paired(in, in_zero_point, d, weights, bias, rq, out);
+    return;
+  }
+#endif
+  // A kernel row (k_w taps x in_c) is contiguous in the input and in the weights, so each
+  // (output, kernel row) is one dot product; border outputs clip the row to the valid taps.
+  const int32_t row_len = d.k_w * d.in_c;
+  for (int32_t oy = 0; oy < d.out_h; ++oy) {
+    const int32_t iy0 = oy * d.stride_h - d.pad_top;
+    const int32_t ky_lo = iy0 < 0 ? -iy0 : 0;
+    const int32_t ky_hi = iy0 + d.k_h > d.in_h ? d.in_h - iy0 : d.k_h;
+    for (int32_t ox = 0; ox < d.out_w; ++ox) {
+      const int32_t ix0 = ox * d.stride_w - d.pad_left;
+      const int32_t kx_lo = ix0 < 0 ? -ix0 : 0;
+      const int32_t kx_hi = ix0 + d.k_w > d.in_w ? d.in_w - ix0 : d.k_w;
+      const int32_t seg = (kx_hi - kx_lo) * d.in_c;  // valid taps of one kernel row
       int8_t* o = out + (oy * d.out_w + ox) * d.out_c;
       for (int32_t oc = 0; oc < d.out_c; ++oc) {
         int32_t acc = bias != nullptr ? bias[oc] : 0;
-        const int8_t* wk = weights + oc * d.k_h * d.k_w * d.in_c;
-        for (int32_t ky = 0; ky < d.k_h; ++ky) {
-          const int32_t iy = iy0 + ky;
-          if (iy < 0 || iy >= d.in_h) continue;
-          for (int32_t kx = 0; kx < d.k_w; ++kx) {
-            const int32_t ix = ix0 + kx;
-            if (ix < 0 || ix >= d.in_w) continue;
-            const int8_t* x = in + (iy * d.in_w + ix) * d.in_c;
-            const int8_t* w = wk + (ky * d.k_w + kx) * d.in_c;
-            for (int32_t ic = 0; ic < d.in_c; ++ic) acc += (x[ic] - in_zero_point) * w[ic];
-          }
+        const int8_t* wk = weights + oc * d.k_h * row_len;
+        for (int32_t ky = ky_lo; ky < ky_hi; ++ky) {
+          if (seg <= 0) break;
+          const int8_t* x = in + ((iy0 + ky) * d.in_w + ix0 + kx_lo) * d.in_c;
+          const int8_t* w = wk + ky * row_len + kx_lo * d.in_c;
+          acc = detail::dot_s8(x, w, seg, in_zero_point, acc);
         }
         o[oc] = static_cast<int8_t>(detail::output_stage(acc, rq, oc));
       }
@@ -67,9 +129,7 @@ void conv_transpose1d_s8(const int8_t* in, int32_t in_zero_point, int32_t in_len
       int32_t* acc = scratch + t * out_c;
       for (int32_t oc = 0; oc < out_c; ++oc) {
         const int8_t* w = weights + (oc * k + j) * in_c;
-        int32_t sum = 0;
-        for (int32_t ic = 0; ic < in_c; ++ic) sum += (x[ic] - in_zero_point) * w[ic];
-        acc[oc] += sum;
+        acc[oc] = detail::dot_s8(x, w, in_c, in_zero_point, acc[oc]);
       }
     }
   }
