@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <ctime>
 
 #include "cli/bench.h"
 #include "nn/resnet.h"
@@ -13,6 +14,13 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+// CPU time of the whole process [s]: on a shared machine wall time includes waiting for a core,
+// CPU time does not (with OMP_WAIT_POLICY=passive it also excludes spin-waiting).
+double cpu_seconds() {
+  timespec ts;
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return ts.tv_sec + ts.tv_nsec * 1e-9;
+}
 
 // Multiply-accumulates of one image through the backbone's convolutions (forward).
 double backbone_macs(nn::ResNetBackbone<float>& net, int H, int W) {
@@ -46,9 +54,10 @@ nlohmann::json run_conv(const BenchOptions& o) {
   net.collect(params, "backbone");
   nn::Tensor<float> x({B, 3, H, W}), y, dy;
   for (float& v : x.data) v = static_cast<float>(rng.uniform(-1, 1));
-  double t_fwd = 0, t_bwd = 0;
+  double t_fwd = 0, t_bwd = 0, cpu = 0;
   for (int it = -1; it < iters; ++it) {  // it == -1: warm-up (allocates the workspaces)
     params.zero_grad();
+    const double c0 = cpu_seconds();
     auto t0 = Clock::now();
     net.forward(x, y);
     const double f = seconds_since(t0);
@@ -57,6 +66,7 @@ nlohmann::json run_conv(const BenchOptions& o) {
     t0 = Clock::now();
     net.backward(dy);
     const double b = seconds_since(t0);
+    if (it >= 0) cpu += cpu_seconds() - c0;
     if (it >= 0) {
       t_fwd += f;
       t_bwd += b;
@@ -64,6 +74,7 @@ nlohmann::json run_conv(const BenchOptions& o) {
   }
   t_fwd /= iters;
   t_bwd /= iters;
+  cpu /= iters;
   const double macs = backbone_macs(net, H, W);
   // backward = weight gradient (1x) + input gradient (1x, except the stem's) of the forward MACs
   const double stem_macs = 16.0 * 3 * 49 * (H / 2) * (W / 2);
@@ -76,6 +87,8 @@ nlohmann::json run_conv(const BenchOptions& o) {
           {"backward_ms", t_bwd * 1e3},
           {"images_per_s", B / (t_fwd + t_bwd)},
           {"gflop_per_s", flop / (t_fwd + t_bwd) / 1e9},
+          {"cpu_s_per_batch", cpu},
+          {"images_per_cpu_s", B / cpu},
           {"output", std::to_string(y.dim(1)) + "x" + std::to_string(y.dim(2)) + "x" + std::to_string(y.dim(3))},
           {"peak_rss_mib", peak_rss_mib()}};
 }

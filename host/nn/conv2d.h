@@ -35,13 +35,15 @@ class Conv2d {
 
  private:
   bool direct_1x1() const { return cfg_.kernel == 1 && cfg_.stride == 1 && cfg_.padding == 0; }
-  void im2col(const T* x, int H, int W, T* cols) const;
-  void col2im(const T* cols, int H, int W, T* dx) const;
+  // Stride-1 convs compute dx as a convolution of dy with the flipped kernel (a gather + one
+  // GEMM with K = Cout*k*k) instead of GEMM + col2im scatter: measured faster (docs/nn.md).
+  bool dx_by_flipped_conv() const { return cfg_.stride == 1 && !direct_1x1() && cfg_.padding <= cfg_.kernel - 1; }
 
   Conv2dConfig cfg_;
   const Tensor<T>* x_ = nullptr;
   int Ho_ = 0, Wo_ = 0;
   std::vector<std::vector<T>> cols_, dcols_, dw_, db_;  // per thread
+  std::vector<T> wflip_;                                // [Cin, Cout*k*k] flipped kernel
 };
 
 }  // namespace dpga::nn

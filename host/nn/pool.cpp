@@ -1,5 +1,7 @@
 #include "nn/pool.h"
 
+#include <algorithm>
+
 #include "util/error.h"
 
 namespace dpga::nn {
@@ -22,8 +24,29 @@ void MaxPool2d<T>::forward(const Tensor<T>& x, Tensor<T>& y) {
 #pragma omp parallel for schedule(static)
   for (int bc = 0; bc < B * C; ++bc) {
     const T* xp = x.ptr() + static_cast<size_t>(bc) * H * W;
-    for (int oy = 0; oy < Ho; ++oy)
+    // interior outputs (window fully inside) take the unchecked path
+    const int lo_x = (p_ + s_ - 1) / s_, hi_x = std::min(Wo, (W - k_ + p_) / s_ + 1);
+    for (int oy = 0; oy < Ho; ++oy) {
+      const int iy0 = oy * s_ - p_;
+      const bool rows_in = iy0 >= 0 && iy0 + k_ <= H;
       for (int ox = 0; ox < Wo; ++ox) {
+        if (rows_in && ox >= lo_x && ox < hi_x) {
+          const int ix0 = ox * s_ - p_;
+          int best = iy0 * W + ix0;
+          T bv = xp[best];
+          for (int i = 0; i < k_; ++i) {
+            const T* r = xp + (iy0 + i) * W + ix0;
+            for (int j = 0; j < k_; ++j)
+              if (r[j] > bv) {
+                bv = r[j];
+                best = (iy0 + i) * W + ix0 + j;
+              }
+          }
+          const size_t o = (static_cast<size_t>(bc) * Ho + oy) * Wo + ox;
+          y[o] = bv;
+          argmax_[o] = best;
+          continue;
+        }
         int best = -1;
         T bv = T(0);
         for (int i = 0; i < k_; ++i) {
@@ -43,6 +66,7 @@ void MaxPool2d<T>::forward(const Tensor<T>& x, Tensor<T>& y) {
         y[o] = bv;
         argmax_[o] = best;
       }
+    }
   }
 }
 

@@ -29,7 +29,9 @@ struct ConvCase {
 TEST(Conv2dForward, MatchesDirectConvolution) {
   for (ConvCase c : {ConvCase{3, 16, 7, 2, 3, 20, 26, false}, ConvCase{8, 8, 3, 1, 1, 9, 11, true},
                      ConvCase{8, 16, 3, 2, 1, 10, 7, false}, ConvCase{8, 4, 1, 1, 0, 5, 6, true},
-                     ConvCase{8, 4, 1, 2, 0, 5, 6, false}}) {
+                     ConvCase{8, 4, 1, 2, 0, 5, 6, false},
+                     ConvCase{24, 4, 7, 1, 3, 5, 64, true},    // im2col in row chunks
+                     ConvCase{24, 4, 7, 2, 3, 9, 130, false}}) {
     Rng rng(1);
     Conv2d<float> conv({c.cin, c.cout, c.k, c.s, c.p, c.bias}, rng);
     Tensor<float> x({3, c.cin, c.H, c.W}), y;

@@ -45,7 +45,10 @@ INSTANTIATE_TEST_SUITE_P(Shapes, Conv2dGrad,
                                            Conv2dCase{3, 4, 7, 2, 3, false, 9, 10}, // ResNet stem
                                            Conv2dCase{4, 3, 1, 1, 0, true, 5, 4},   // 1x1 (no im2col)
                                            Conv2dCase{4, 5, 1, 2, 0, false, 6, 5},  // downsample 1x1/2
-                                           Conv2dCase{2, 2, 2, 1, 0, true, 4, 5})); // even kernel
+                                           Conv2dCase{2, 2, 2, 1, 0, true, 4, 5},   // even kernel
+                                           // K*Wo large enough that im2col runs in row chunks:
+                                           Conv2dCase{16, 2, 7, 1, 3, true, 3, 40},
+                                           Conv2dCase{16, 2, 7, 2, 3, false, 5, 66}));
 
 TEST(Conv2dGrad, SkippedInputGradientLeavesParamsRight) {
   Rng rng(12);
