@@ -6,6 +6,23 @@
 
 namespace {
 
+// Start-up probes for the bare-metal port: an initialised writable global lives in .data (copied
+// from flash by the reset handler) and a global constructor runs from .init_array.
+int32_t g_data_probe = 0x1234567;
+volatile int32_t g_constructor_input = 42;  // volatile: forces dynamic initialisation below
+struct ConstructorProbe {
+  ConstructorProbe() : value(g_constructor_input) {}
+  int32_t value;
+};
+ConstructorProbe g_constructor_probe;
+
+void test_startup() {
+  DPGA_CHECK_EQ(g_data_probe, 0x1234567);
+  DPGA_CHECK_EQ(g_constructor_probe.value, 42);
+  g_data_probe += 1;  // writable
+  DPGA_CHECK_EQ(g_data_probe, 0x1234568);
+}
+
 void test_crc32_known_answer() {
   const char msg[] = "123456789";
   DPGA_CHECK_EQ(dpga::crc32(msg, 9), 0xCBF43926u);
@@ -82,6 +99,7 @@ int main(int argc, char** argv) {
   (void)argc;
   (void)argv;
 #endif
+  test_startup();
   test_crc32_known_answer();
   test_philox_known_answers();
   test_fixed_point_edges();
