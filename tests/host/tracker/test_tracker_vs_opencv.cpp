@@ -265,3 +265,48 @@ TEST(TrackerApi, BadInputGetsDistinctStatuses) {
   EXPECT_EQ(dpga::tracker_levels(cfg), 3);  // 128x96, window 21: 64x48, 32x24, then 16x12 <= 21
   EXPECT_STREQ(dpga::status_name(dpga::kErrBufferTooSmall), "buffer too small");
 }
+
+TEST(TrackerRobustness, RandomConfigsImagesAndPointsStayDefined) {
+  // Random valid configs (small images, every window/level/iteration setting), random or flat
+  // images, points anywhere including the int32 extremes: every call returns kOk, every status
+  // is one of the four, and the bytes after the state buffer are untouched. Run under ASan +
+  // UBSan (DPGA_SANITIZE=ON) this is the tracker's fuzz test.
+  std::mt19937 rng(77);
+  for (int iter = 0; iter < 300; ++iter) {
+    dpga::TrackerConfig cfg = dpga::tracker_default_config(8 + static_cast<int>(rng() % 90), 8 + static_cast<int>(rng() % 70));
+    cfg.window = 3 + 2 * static_cast<int>(rng() % 15);
+    cfg.max_level = static_cast<int>(rng() % dpga::kTrackerMaxLevels);
+    cfg.max_iterations = 1 + static_cast<int>(rng() % 100);
+    cfg.epsilon_q16 = static_cast<int32_t>(rng() % (10 * 65536));
+    cfg.min_eig_q20 = static_cast<int32_t>(rng() % 2000);
+    cfg.max_error_q8 = static_cast<int32_t>(rng() % (64 * 256));
+    FixedTracker ft(cfg);
+    ASSERT_GT(ft.size, 0u);
+    std::vector<uint8_t> a(static_cast<size_t>(cfg.width) * cfg.height), b(a.size());
+    const int kind = static_cast<int>(rng() % 3);
+    for (size_t i = 0; i < a.size(); ++i) {
+      a[i] = kind == 0 ? 90 : static_cast<uint8_t>(rng());
+      b[i] = kind == 2 ? static_cast<uint8_t>(rng()) : a[(i + 1) % a.size()];
+    }
+    ASSERT_EQ(dpga::tracker_set_reference(&ft.tracker, a.data(), cfg.width), dpga::kOk);
+    std::vector<TrackPoint> p(6), q(6);
+    for (auto& pt : p) {
+      const uint32_t r = rng() % 4;
+      pt.x = r == 0 ? static_cast<int32_t>(rng()) : static_cast<int32_t>(rng() % (cfg.width * 65536 * 2)) - cfg.width * 32768;
+      pt.y = r == 1 ? static_cast<int32_t>(rng()) : static_cast<int32_t>(rng() % (cfg.height * 65536 * 2)) - cfg.height * 32768;
+    }
+    p[0] = {INT32_MIN, INT32_MIN};
+    p[1] = {INT32_MAX, INT32_MAX};
+    std::vector<uint8_t> st(6);
+    std::vector<int32_t> err(6);
+    for (int f = 0; f < 2; ++f) {
+      ASSERT_EQ(dpga::tracker_track(&ft.tracker, (f == 0 ? b : a).data(), cfg.width, p.data(), q.data(), st.data(),
+                                    err.data(), 6),
+                dpga::kOk);
+      for (uint8_t s : st) ASSERT_LE(s, dpga::kTrackLostHighError);
+      for (int32_t e : err) ASSERT_GE(e, 0);
+      p = q;
+    }
+    ASSERT_TRUE(ft.guards_intact()) << "iteration " << iter;
+  }
+}
