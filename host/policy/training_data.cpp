@@ -8,6 +8,13 @@
 
 namespace dpga::policy {
 
+void image_to_network(const uint8_t* hwc, int H, int W, float* chw) {
+  for (int y = 0; y < H; ++y)
+    for (int x = 0; x < W; ++x)
+      for (int ch = 0; ch < 3; ++ch)
+        chw[(static_cast<size_t>(ch) * H + y) * W + x] = (hwc[(static_cast<size_t>(y) * W + x) * 3 + ch] - 128) / 128.f;
+}
+
 Normalizer Normalizer::fit(const std::vector<const data::RowMatrixXd*>& mats) {
   require(!mats.empty() && mats[0]->cols() > 0, "normalizer: no data");
   const int d = static_cast<int>(mats[0]->cols());
@@ -130,11 +137,7 @@ void TrainingData::fill(const int* ids, int n, Batch& out) const {
         const int c = cam_index_[ci];
         const uint8_t* src = ep.frame(c, t);
         float* dst = &out.images[((static_cast<size_t>(b) * To + o) * C + ci) * img];
-        // HWC uint8 -> CHW float in [-1, 1].
-        for (int y = 0; y < H; ++y)
-          for (int x = 0; x < W; ++x)
-            for (int ch = 0; ch < 3; ++ch)
-              dst[(static_cast<size_t>(ch) * H + y) * W + x] = src[(static_cast<size_t>(y) * W + x) * 3 + ch] / 127.5f - 1.f;
+        image_to_network(src, H, W, dst);
         if (keypoints_) {
           const auto& ck = ep.camera_keypoints[c];
           for (int k = 0; k < K; ++k) {

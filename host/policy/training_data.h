@@ -6,7 +6,8 @@
 //
 // Shapes (B = batch, To = obs horizon, Ta = action horizon, C = cameras, K = keypoints per
 // camera, H x W image):
-//   images    [B, To, C, 3, H, W]  float in [-1, 1]  (x / 127.5 - 1)
+//   images    [B, To, C, 3, H, W]  float in [-1, 1)  ((x - 128) / 128: exactly int8 q = x - 128 at
+//                                   scale 1/128, zero point 0, so the quantized input needs no offset)
 //   state     [B, To, Ds]           normalized to [-1, 1] by the dataset's per-dimension limits
 //   actions   [B, Ta, Da]           normalized the same way
 //   keypoints [B, To, C, K, 2]      pixel coordinates mapped to [-1, 1]: u' = 2u/(W-1) - 1
@@ -31,6 +32,9 @@ struct Normalizer {
   nlohmann::json to_json() const;
   static Normalizer from_json(const nlohmann::json& j);
 };
+
+// uint8 HWC frame -> float CHW in [-1, 1) ((x - 128) / 128), the network's image input.
+void image_to_network(const uint8_t* hwc, int height, int width, float* chw);
 
 // Normalised pixel coordinates (see the legend above).
 inline float pixel_to_unit(double u, int size) { return static_cast<float>(2.0 * u / (size - 1) - 1.0); }

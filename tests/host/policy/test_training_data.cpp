@@ -58,7 +58,7 @@ TEST(TrainingData, WindowsPaddingAndNormalisation) {
   td.fill(ids, 2, b);
   ASSERT_EQ(b.images.size(), 2u * 2 * 1 * 3 * 16 * 16);
   // Sample 0: current t = 0, so obs step 0 is padded with frame 0 as well.
-  EXPECT_FLOAT_EQ(b.images[0], -1.f);
+  EXPECT_FLOAT_EQ(b.images[0], -1.f);  // (0 - 128) / 128
   EXPECT_FLOAT_EQ(b.images[3 * 256], -1.f);
   // State dim 0 spans [0, 16] over both episodes -> t=0 of episode 0 maps to -1.
   EXPECT_FLOAT_EQ(b.state[0], -1.f);
