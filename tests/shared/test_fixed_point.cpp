@@ -66,6 +66,19 @@ TEST(FixedPoint, RequantizeIsTheDocumentedDoubleRounding) {
   }
 }
 
+TEST(FixedPoint, Requantize64IsTheDocumented16BitMultiplierRule) {
+  std::mt19937_64 rng(5);
+  for (int i = 0; i < 200000; ++i) {
+    const int32_t mult = static_cast<int32_t>((rng() >> 33) | 0x40000000u);
+    const int shift = static_cast<int>(rng() % 40) - 25;  // [-25, 14]
+    const int64_t acc = static_cast<int64_t>(rng()) >> (17 + rng() % 40);  // |acc| < 2^47
+    const int64_t m16 = mult >= 0x7FFF0000 ? 0x7FFF : (int64_t{mult} + 32768) >> 16;
+    const long double exact = std::ldexp(static_cast<long double>(acc) * m16, -(15 - shift));
+    const int64_t want = std::max<int64_t>(kInt32Min, std::min<int64_t>(kInt32Max, round_half_away(exact)));
+    ASSERT_EQ(requantize64(acc, mult, shift), want) << acc << " " << mult << " " << shift;
+  }
+}
+
 TEST(FixedPoint, QuantizeMultiplierEncodesTheScale) {
   for (double real : {1e-9, 0.001, 0.25, 0.5, 0.75, 0.999999999, 1.0, 3.14159, 1000.0}) {
     const QuantizedMultiplier q = quantize_multiplier(real);

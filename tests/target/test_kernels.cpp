@@ -152,6 +152,66 @@ void test_conv1d_and_transpose() {
   hash_bytes(outt, sizeof outt);
 }
 
+// int16 paths: the U-Net's first conv (x_t int16 -> int8) and last conv (int8 -> eps int16).
+void test_conv1d_int16_paths() {
+  static int16_t x16[16 * 7], out16[16 * 5];
+  static int8_t x8[16 * 6], w1[5 * 5 * 7], w2[5 * 5 * 6], out8[16 * 5];
+  static int64_t bias64[5];
+  static int32_t bias32[5];
+  for (int32_t i = 0; i < 16 * 7; ++i) {
+    const Philox4x32 b = philox_block(81, static_cast<uint64_t>(i), 1);
+    x16[i] = static_cast<int16_t>(b.v[0]);
+  }
+  x16[0] = -32768;
+  x16[1] = 32767;
+  fill_s8(x8, sizeof x8, 40);
+  fill_s8(w1, sizeof w1, 41, -127, 127);
+  fill_s8(w2, sizeof w2, 42, -127, 127);
+  for (int32_t c = 0; c < 5; ++c) {
+    bias64[c] = (c - 2) * 1234567;
+    bias32[c] = (c - 2) * 777;
+  }
+  fill_requant(g_m, g_s, 5, 43);
+  for (int32_t c = 0; c < 5; ++c) g_s[c] -= 8;  // int16 x int8 sums are ~2^8 larger
+  const Requant rq8{g_m, g_s, 1, -4, -128, 127};
+  conv1d_s16_s8(x16, 16, 7, w1, bias64, 16, 5, 5, 1, 2, rq8, out8);
+  int32_t mismatches = 0;
+  for (int32_t t = 0; t < 16; ++t)
+    for (int32_t oc = 0; oc < 5; ++oc) {
+      int64_t acc = bias64[oc];
+      for (int32_t j = 0; j < 5; ++j) {
+        const int32_t i = t + j - 2;
+        if (i < 0 || i >= 16) continue;
+        for (int32_t c = 0; c < 7; ++c) acc += static_cast<int64_t>(x16[i * 7 + c]) * w1[(oc * 5 + j) * 7 + c];
+      }
+      int64_t v = static_cast<int64_t>(fx::requantize64(acc, g_m[oc], g_s[oc])) - 4;
+      v = v < -128 ? -128 : (v > 127 ? 127 : v);
+      mismatches += out8[t * 5 + oc] != v;
+    }
+  fill_requant(g_m, g_s, 5, 44);
+  for (int32_t c = 0; c < 5; ++c) g_s[c] += 6;  // int16 output: larger scale factor
+  const Requant rq16{g_m, g_s, 1, 0, -32768, 32767};
+  conv1d_s8_s16(x8, 3, 16, 6, w2, bias32, 8, 5, 5, 2, 2, rq16, out16);  // stride 2 (Downsample1d-like)
+  for (int32_t t = 0; t < 8; ++t)
+    for (int32_t oc = 0; oc < 5; ++oc) {
+      int32_t acc = bias32[oc];
+      for (int32_t j = 0; j < 5; ++j) {
+        const int32_t i = 2 * t + j - 2;
+        if (i < 0 || i >= 16) continue;
+        for (int32_t c = 0; c < 6; ++c) acc += (x8[i * 6 + c] - 3) * w2[(oc * 5 + j) * 6 + c];
+      }
+      mismatches += out16[t * 5 + oc] != ref_out(acc, rq16, oc);
+    }
+  DPGA_CHECK_EQ(mismatches, 0);
+  // requantize64 known answers: m = 2^30 (0.5 -> m16 = 2^14), shift 0: x * 2^14 / 2^15.
+  DPGA_CHECK_EQ(fx::requantize64(int64_t{3} << 40, 1 << 30, 0), 2147483647);  // 3 * 2^39 saturates
+  DPGA_CHECK_EQ(fx::requantize64(1001, 1 << 30, 0), 501);    // 500.5 -> 501
+  DPGA_CHECK_EQ(fx::requantize64(-1001, 1 << 30, 0), -501);  // half away from zero
+  DPGA_CHECK_EQ(fx::requantize64(1000000, 1 << 30, -10), 488);  // 1e6 / 2048 = 488.28
+  hash_bytes(out8, sizeof out8);
+  hash_bytes(out16, sizeof out16);
+}
+
 void test_linear_matmul() {
   static int8_t in[3 * 40], w[24 * 40], out[3 * 24], b[5 * 40], mm[3 * 5];
   static int32_t bias[24];
@@ -297,7 +357,7 @@ void test_norms() {
   hash_bytes(out16, sizeof out16);
 }
 
-constexpr uint32_t kKernelsHash = 0x15188ad8u;  // x86-64
+constexpr uint32_t kKernelsHash = 0xd01d1311u;  // x86-64
 
 }  // namespace
 
@@ -305,6 +365,7 @@ int main(int argc, char** argv) {
   test_conv2d();
   test_odd_shapes();
   test_conv1d_and_transpose();
+  test_conv1d_int16_paths();
   test_linear_matmul();
   test_elementwise();
   test_pool_lut_softmax();

@@ -85,6 +85,19 @@ inline int16_t requantize_to_int16(int32_t acc, int32_t multiplier, int shift, i
       static_cast<int32_t>(saturate_to_int32(int64_t{requantize(acc, multiplier, shift)} + zero_point)));
 }
 
+// The int64-accumulator variant for int16 activations (TFLite's 16x8 scheme): the multiplier
+// is rounded to 16 bits, m16 = min((multiplier + 2^15) >> 16, 2^15 - 1), the product acc * m16 is
+// exact in int64 for |acc| < 2^47, and one rounding shift by 15 - shift follows, half away from
+// zero like every other rounding here; the result saturates to int32. shift in [-31, 14].
+inline int32_t requantize64(int64_t acc, int32_t multiplier, int shift) {
+  const int64_t m16 = multiplier >= 0x7FFF0000 ? 0x7FFF : (static_cast<int64_t>(multiplier) + (1 << 15)) >> 16;
+  const int64_t limit = int64_t{1} << 47;
+  if (acc > limit) acc = limit;
+  if (acc < -limit) acc = -limit;
+  const int total_shift = 15 - shift;
+  return saturate_to_int32(rounding_divide_by_pot64(acc * m16, total_shift < 0 ? 0 : total_shift));
+}
+
 // Index of the highest set bit + 1 (0 for 0), i.e. the number of significant bits.
 inline int bit_length_u64(uint64_t x) {
   int n = 0;

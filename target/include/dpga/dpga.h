@@ -172,6 +172,18 @@ void conv_transpose1d_s8(const int8_t* in, int32_t in_zero_point, int32_t in_len
                          const int8_t* weights, const int32_t* bias, int32_t out_len, int32_t out_c, int32_t k,
                          int32_t stride, int32_t pad, const Requant& rq, int32_t* scratch, int8_t* out);
 
+// The same 1-D convolution with an int16 output (e.g. the U-Net's last conv emitting eps):
+// clamp to [act_min, act_max] within the int16 range.
+void conv1d_s8_s16(const int8_t* in, int32_t in_zero_point, int32_t in_len, int32_t in_c, const int8_t* weights,
+                   const int32_t* bias, int32_t out_len, int32_t out_c, int32_t k, int32_t stride, int32_t pad,
+                   const Requant& rq, int16_t* out);
+
+// 1-D convolution of int16 activations (symmetric, zero point 0, e.g. the DDIM sample x_t)
+// with int8 weights: int64 accumulators and bias, output stage requantize64 (fixed-point.md).
+void conv1d_s16_s8(const int16_t* in, int32_t in_len, int32_t in_c, const int8_t* weights, const int64_t* bias,
+                   int32_t out_len, int32_t out_c, int32_t k, int32_t stride, int32_t pad, const Requant& rq,
+                   int8_t* out);
+
 // Fully connected: out[b][o] = rq(bias[o] + sum_i (in[b][i] - zp) * w[o][i]).
 void linear_s8(const int8_t* in, int32_t in_zero_point, int32_t batch, int32_t in_features, const int8_t* weights,
                const int32_t* bias, int32_t out_features, const Requant& rq, int8_t* out);

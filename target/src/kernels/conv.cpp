@@ -115,6 +115,44 @@ void conv1d_s8(const int8_t* in, int32_t in_zero_point, int32_t in_len, int32_t 
   conv2d_s8(in, in_zero_point, d, weights, bias, rq, out);
 }
 
+void conv1d_s8_s16(const int8_t* in, int32_t in_zero_point, int32_t in_len, int32_t in_c, const int8_t* weights,
+                   const int32_t* bias, int32_t out_len, int32_t out_c, int32_t k, int32_t stride, int32_t pad,
+                   const Requant& rq, int16_t* out) {
+  for (int32_t t = 0; t < out_len; ++t) {
+    const int32_t i0 = t * stride - pad;
+    const int32_t j_lo = i0 < 0 ? -i0 : 0;
+    const int32_t j_hi = i0 + k > in_len ? in_len - i0 : k;
+    for (int32_t oc = 0; oc < out_c; ++oc) {
+      int32_t acc = bias != nullptr ? bias[oc] : 0;
+      if (j_hi > j_lo)
+        acc = detail::dot_s8(in + (i0 + j_lo) * in_c, weights + (oc * k + j_lo) * in_c, (j_hi - j_lo) * in_c,
+                             in_zero_point, acc);
+      out[t * out_c + oc] = static_cast<int16_t>(detail::output_stage(acc, rq, oc));
+    }
+  }
+}
+
+void conv1d_s16_s8(const int16_t* in, int32_t in_len, int32_t in_c, const int8_t* weights, const int64_t* bias,
+                   int32_t out_len, int32_t out_c, int32_t k, int32_t stride, int32_t pad, const Requant& rq,
+                   int8_t* out) {
+  for (int32_t t = 0; t < out_len; ++t) {
+    const int32_t i0 = t * stride - pad;
+    const int32_t j_lo = i0 < 0 ? -i0 : 0;
+    const int32_t j_hi = i0 + k > in_len ? in_len - i0 : k;
+    for (int32_t oc = 0; oc < out_c; ++oc) {
+      int64_t acc = bias != nullptr ? bias[oc] : 0;
+      for (int32_t j = j_lo; j < j_hi; ++j) {
+        const int16_t* x = in + (i0 + j) * in_c;
+        const int8_t* w = weights + (oc * k + j) * in_c;
+        int32_t row = 0;  // in_c * 32767 * 127 < 2^31 for in_c <= 512
+        for (int32_t c = 0; c < in_c; ++c) row += x[c] * w[c];
+        acc += row;
+      }
+      out[t * out_c + oc] = static_cast<int8_t>(detail::output_stage64(acc, rq, oc));
+    }
+  }
+}
+
 void conv_transpose1d_s8(const int8_t* in, int32_t in_zero_point, int32_t in_len, int32_t in_c,
                          const int8_t* weights, const int32_t* bias, int32_t out_len, int32_t out_c, int32_t k,
                          int32_t stride, int32_t pad, const Requant& rq, int32_t* scratch, int8_t* out) {
