@@ -135,7 +135,7 @@ TEST(Render, SphereCoverageMatchesRayCasting) {
   EXPECT_GT(exterior, 200);
   // Edge pixels: the tessellated, 2x2-sampled silhouette differs from the exact one by a sliver.
   const double perimeter_px = 2 * std::sqrt(M_PI * exact_area);
-  EXPECT_LT(abs_sum / perimeter_px, 0.15);  // measured 0.107; 1 sample per pixel would give ~0.25
+  EXPECT_LT(abs_sum / perimeter_px, 0.15);  // measured 0.107
 }
 
 TEST(Render, NearSurfaceOccludesFarOneInEitherDrawOrder) {
