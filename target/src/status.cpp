@@ -12,11 +12,13 @@ const char* status_name(Status status) {
     case kErrNotInitialized: return "not initialized";
     case kErrNoReference: return "no reference frame";
     case kErrSizeMismatch: return "size mismatch";
+    case kErrMisaligned: return "misaligned buffer";
     case kErrBlobTruncated: return "model blob truncated";
     case kErrBlobBadMagic: return "model blob bad magic";
     case kErrBlobBadVersion: return "model blob unsupported version";
     case kErrBlobCrcMismatch: return "model blob CRC mismatch";
     case kErrBlobMalformed: return "model blob malformed";
+    case kErrBlobMissingSection: return "model blob section missing";
   }
   return "unknown status";
 }
