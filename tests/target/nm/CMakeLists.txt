@@ -17,7 +17,7 @@ set(_check ${CMAKE_CURRENT_SOURCE_DIR}/check_symbols.cmake)
 
 add_test(NAME target_nm_no_heap_no_float
   COMMAND ${CMAKE_COMMAND} -DNM=${DPGA_ARM_NM} -DEXPECT=clean
-    "-DFILES=$<TARGET_FILE:dpga_target>;$<TARGET_FILE:dpga_example_firmware>" -P ${_check})
+    "-DFILES=$<TARGET_FILE:dpga_target>;$<TARGET_FILE:dpga_example_firmware>;$<TARGET_FILE:dpga_bench_firmware>" -P ${_check})
 add_test(NAME target_nm_detects_violations
   COMMAND ${CMAKE_COMMAND} -DNM=${DPGA_ARM_NM} -DEXPECT=violations
     "-DFILES=$<TARGET_FILE:dpga_nm_bad_fixture>" -P ${_check})
