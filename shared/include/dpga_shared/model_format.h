@@ -247,8 +247,8 @@ constexpr uint32_t kConvertParams = 3;  // mult, shift, out_zp
 // Calls f(id, dtype, count) for every section of a model with dimensions d, in ascending id
 // order. A blob holds exactly these sections (no more, no fewer), each with exactly `count`
 // elements of `dtype`.
-template <typename F>
-void for_each_section(const Dims& d, F&& f) {
+template <typename Fn>
+void for_each_section(const Dims& d, Fn&& f) {
   auto conv = [&](uint32_t comp, uint32_t layer, int32_t out_c, int32_t weights, bool bias64) {
     f(section_id(comp, layer, kParams), kI32, kConvParams);
     f(section_id(comp, layer, kWeights), kI8, uint32_t(weights));
