@@ -77,10 +77,10 @@ void test_conv2d() {
 }
 
 // Odd channel counts and tap counts exercise every tail of the Arm DSP path (4/2/1 outputs at a
-// time, n % 4 taps): conv 7 output channels over 2x2x3 = 12 taps with stride 1, no padding, and a
+// time, n % 4 taps): conv 7 output channels over 2x2x3 = 12 taps with stride 1, no padding, 15 outputs, and a
 // 37-input linear layer with 5 outputs.
 void test_odd_shapes() {
-  static int8_t in[6 * 5 * 3], w[7 * 2 * 2 * 3], out[5 * 4 * 7], lin_in[2 * 37], lin_w[5 * 37], lin_out[2 * 5];
+  static int8_t in[6 * 4 * 3], w[7 * 2 * 2 * 3], out[5 * 3 * 7], lin_in[2 * 37], lin_w[5 * 37], lin_out[2 * 5];
   static int32_t bias[7];
   fill_s8(in, sizeof in, 30);
   fill_s8(w, sizeof w, 31, -127, 127);
@@ -89,18 +89,18 @@ void test_odd_shapes() {
   fill_s32(bias, 7, 34, 900);
   fill_requant(g_m, g_s, 7, 35);
   const Requant rq{g_m, g_s, 1, 2, -128, 127};
-  Conv2dDims d{6, 5, 3, 5, 4, 7, 2, 2, 1, 1, 0, 0};
+  Conv2dDims d{6, 4, 3, 5, 3, 7, 2, 2, 1, 1, 0, 0};  // 15 outputs: odd, so the single-output path runs
   conv2d_s8(in, -6, d, w, bias, rq, out);
   int32_t mismatches = 0;
   for (int32_t oy = 0; oy < 5; ++oy)
-    for (int32_t ox = 0; ox < 4; ++ox)
+    for (int32_t ox = 0; ox < 3; ++ox)
       for (int32_t oc = 0; oc < 7; ++oc) {
         int32_t acc = bias[oc];
         for (int32_t ky = 0; ky < 2; ++ky)
           for (int32_t kx = 0; kx < 2; ++kx)
             for (int32_t ic = 0; ic < 3; ++ic)
-              acc += (in[((oy + ky) * 5 + ox + kx) * 3 + ic] + 6) * w[((oc * 2 + ky) * 2 + kx) * 3 + ic];
-        mismatches += out[(oy * 4 + ox) * 7 + oc] != ref_out(acc, rq, oc);
+              acc += (in[((oy + ky) * 4 + ox + kx) * 3 + ic] + 6) * w[((oc * 2 + ky) * 2 + kx) * 3 + ic];
+        mismatches += out[(oy * 3 + ox) * 7 + oc] != ref_out(acc, rq, oc);
       }
   linear_s8(lin_in, 9, 2, 37, lin_w, bias, 5, rq, lin_out);
   for (int32_t r = 0; r < 2; ++r)
@@ -357,7 +357,7 @@ void test_norms() {
   hash_bytes(out16, sizeof out16);
 }
 
-constexpr uint32_t kKernelsHash = 0xd01d1311u;  // x86-64
+constexpr uint32_t kKernelsHash = 0x7e9341ddu;  // x86-64
 
 }  // namespace
 

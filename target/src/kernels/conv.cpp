@@ -11,50 +11,85 @@ namespace kernels {
 
 #if defined(DPGA_KERNELS_SIMD32)
 namespace {
-// Arm DSP path: the patch of one output (all taps, zero point subtracted, 0 for padding) is
-// gathered once as int16 and packed in SMLAD pairs, then reused by every output channel, four
-// (then two, then one) channels at a time. Same integer sums as the reference loop below.
+// Arm DSP path: the patches of two outputs (all taps, zero point subtracted, 0 for padding) are
+// gathered as int16 and packed in SMLAD pairs, then every weight word serves both outputs, two
+// channels at a time (CMSIS-NN's 2x2 scheme); an odd last output goes four channels at a time.
+// Same integer sums as the reference loop below.
+// Gathers the patch of output (oy, ox): taps in weight order, zero point subtracted, 0 for padding.
+void gather_patch(const int8_t* in, int32_t in_zero_point, const Conv2dDims& d, int32_t oy, int32_t ox,
+                  int16_t* patch) {
+  const int32_t iy0 = oy * d.stride_h - d.pad_top, ix0 = ox * d.stride_w - d.pad_left;
+  int16_t* p = patch;
+  for (int32_t ky = 0; ky < d.k_h; ++ky) {
+    const int32_t iy = iy0 + ky;
+    for (int32_t kx = 0; kx < d.k_w; ++kx, p += d.in_c) {
+      const int32_t ix = ix0 + kx;
+      if (iy < 0 || iy >= d.in_h || ix < 0 || ix >= d.in_w) {
+        for (int32_t ic = 0; ic < d.in_c; ++ic) p[ic] = 0;
+      } else {
+        const int8_t* x = in + (iy * d.in_w + ix) * d.in_c;
+        for (int32_t ic = 0; ic < d.in_c; ++ic) p[ic] = static_cast<int16_t>(x[ic] - in_zero_point);
+      }
+    }
+  }
+}
+
+// One output position, all channels (the odd last position of a row pair).
+void conv2d_one_output(const Conv2dDims& d, const int16_t* patch, const uint32_t* pairs, int32_t taps,
+                       const int8_t* weights, const int32_t* bias, const Requant& rq, int8_t* o) {
+  int32_t oc = 0;
+  for (; oc + 4 <= d.out_c; oc += 4) {
+    int32_t acc[4];
+    for (int32_t j = 0; j < 4; ++j) acc[j] = bias != nullptr ? bias[oc + j] : 0;
+    detail::dot4_paired(pairs, patch, taps, weights + oc * taps, taps, acc);
+    for (int32_t j = 0; j < 4; ++j) o[oc + j] = static_cast<int8_t>(detail::output_stage(acc[j], rq, oc + j));
+  }
+  for (; oc < d.out_c; ++oc) {
+    const int32_t a = detail::dot_paired(pairs, patch, taps, weights + oc * taps, bias != nullptr ? bias[oc] : 0);
+    o[oc] = static_cast<int8_t>(detail::output_stage(a, rq, oc));
+  }
+}
+
 void conv2d_s8_paired(const int8_t* in, int32_t in_zero_point, const Conv2dDims& d, const int8_t* weights,
                       const int32_t* bias, const Requant& rq, int8_t* out) {
   const int32_t taps = d.k_h * d.k_w * d.in_c;
-  int16_t patch[detail::kMaxPairedTaps];
-  uint32_t pairs[detail::kMaxPairedTaps / 2];
-  for (int32_t oy = 0; oy < d.out_h; ++oy) {
-    for (int32_t ox = 0; ox < d.out_w; ++ox) {
-      const int32_t iy0 = oy * d.stride_h - d.pad_top, ix0 = ox * d.stride_w - d.pad_left;
-      int16_t* p = patch;
-      for (int32_t ky = 0; ky < d.k_h; ++ky) {
-        const int32_t iy = iy0 + ky;
-        for (int32_t kx = 0; kx < d.k_w; ++kx, p += d.in_c) {
-          const int32_t ix = ix0 + kx;
-          if (iy < 0 || iy >= d.in_h || ix < 0 || ix >= d.in_w) {
-            for (int32_t ic = 0; ic < d.in_c; ++ic) p[ic] = 0;
-          } else {
-            const int8_t* x = in + (iy * d.in_w + ix) * d.in_c;
-            for (int32_t ic = 0; ic < d.in_c; ++ic) p[ic] = static_cast<int16_t>(x[ic] - in_zero_point);
-          }
-        }
-      }
-      detail::pack_pairs(patch, taps, pairs);
-      int8_t* o = out + (oy * d.out_w + ox) * d.out_c;
-      int32_t oc = 0;
-      for (; oc + 4 <= d.out_c; oc += 4) {
-        int32_t acc[4];
-        for (int32_t j = 0; j < 4; ++j) acc[j] = bias != nullptr ? bias[oc + j] : 0;
-        detail::dot4_paired(pairs, patch, taps, weights + oc * taps, taps, acc);
-        for (int32_t j = 0; j < 4; ++j) o[oc + j] = static_cast<int8_t>(detail::output_stage(acc[j], rq, oc + j));
-      }
-      for (; oc + 2 <= d.out_c; oc += 2) {
-        int32_t a = bias != nullptr ? bias[oc] : 0, b = bias != nullptr ? bias[oc + 1] : 0;
-        detail::dot2_paired(pairs, patch, taps, weights + oc * taps, weights + (oc + 1) * taps, &a, &b);
-        o[oc] = static_cast<int8_t>(detail::output_stage(a, rq, oc));
-        o[oc + 1] = static_cast<int8_t>(detail::output_stage(b, rq, oc + 1));
-      }
-      for (; oc < d.out_c; ++oc) {
-        const int32_t a = detail::dot_paired(pairs, patch, taps, weights + oc * taps, bias != nullptr ? bias[oc] : 0);
-        o[oc] = static_cast<int8_t>(detail::output_stage(a, rq, oc));
-      }
+  int16_t patch_a[detail::kMaxPairedTaps], patch_b[detail::kMaxPairedTaps];
+  uint32_t pairs_ab[detail::kMaxPairedTaps];
+  const int32_t outputs = d.out_h * d.out_w;
+  int32_t pos = 0;
+  for (; pos + 2 <= outputs; pos += 2) {  // two output positions share every weight load
+    gather_patch(in, in_zero_point, d, pos / d.out_w, pos % d.out_w, patch_a);
+    gather_patch(in, in_zero_point, d, (pos + 1) / d.out_w, (pos + 1) % d.out_w, patch_b);
+    detail::pack_pairs_interleaved(patch_a, patch_b, taps, pairs_ab);
+    int8_t* oa = out + pos * d.out_c;
+    int8_t* ob = oa + d.out_c;
+    int32_t oc = 0;
+    for (; oc + 2 <= d.out_c; oc += 2) {
+      int32_t acc[4];
+      acc[0] = acc[2] = bias != nullptr ? bias[oc] : 0;
+      acc[1] = acc[3] = bias != nullptr ? bias[oc + 1] : 0;
+      detail::dot2x2_paired(pairs_ab, patch_a, patch_b, taps, weights + oc * taps, taps, acc);
+      oa[oc] = static_cast<int8_t>(detail::output_stage(acc[0], rq, oc));
+      oa[oc + 1] = static_cast<int8_t>(detail::output_stage(acc[1], rq, oc + 1));
+      ob[oc] = static_cast<int8_t>(detail::output_stage(acc[2], rq, oc));
+      ob[oc + 1] = static_cast<int8_t>(detail::output_stage(acc[3], rq, oc + 1));
     }
+    for (; oc < d.out_c; ++oc) {  // odd last channel: plain loops over the int16 patches
+      const int32_t b0 = bias != nullptr ? bias[oc] : 0;
+      int32_t sa = b0, sb = b0;
+      const int8_t* w = weights + oc * taps;
+      for (int32_t i = 0; i < taps; ++i) {
+        sa += patch_a[i] * w[i];
+        sb += patch_b[i] * w[i];
+      }
+      oa[oc] = static_cast<int8_t>(detail::output_stage(sa, rq, oc));
+      ob[oc] = static_cast<int8_t>(detail::output_stage(sb, rq, oc));
+    }
+  }
+  if (pos < outputs) {
+    gather_patch(in, in_zero_point, d, pos / d.out_w, pos % d.out_w, patch_a);
+    detail::pack_pairs(patch_a, taps, pairs_ab);
+    conv2d_one_output(d, patch_a, pairs_ab, taps, weights, bias, rq, out + pos * d.out_c);
   }
 }
 }  // namespace

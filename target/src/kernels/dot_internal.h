@@ -54,7 +54,7 @@ inline int32_t dot_s8(const int8_t* x, const int8_t* w, int32_t n, int32_t zp, i
 
 #if defined(DPGA_KERNELS_SIMD32)
 // Longest patch (taps x input channels) the paired fast path handles from a stack buffer.
-constexpr int32_t kMaxPairedTaps = 1024;
+constexpr int32_t kMaxPairedTaps = 640;  // the largest m7 layer: 128 channels x 5 taps
 
 // Packs n values v[i] (int16, already zero-point corrected) for SMLAD against int8 weights
 // loaded four at a time: for each group of 4, pairs[2g] = (v0, v2), pairs[2g + 1] = (v1, v3),
@@ -123,6 +123,55 @@ inline void dot4_paired(const uint32_t* pairs, const int16_t* v, int32_t n, cons
   acc[1] = a1;
   acc[2] = a2;
   acc[3] = a3;
+}
+
+// Packs two patches at once, interleaved group by group: {A02, A13, B02, B13} (pairs as in
+// pack_pairs), so one pointer walks both in the 2x2 loop (fewer live registers).
+inline void pack_pairs_interleaved(const int16_t* va, const int16_t* vb, int32_t n, uint32_t* out) {
+  for (int32_t g = 0; 4 * g + 4 <= n; ++g) {
+    const int16_t* a = va + 4 * g;
+    const int16_t* b = vb + 4 * g;
+    out[4 * g] = static_cast<uint16_t>(a[0]) | (static_cast<uint32_t>(static_cast<uint16_t>(a[2])) << 16);
+    out[4 * g + 1] = static_cast<uint16_t>(a[1]) | (static_cast<uint32_t>(static_cast<uint16_t>(a[3])) << 16);
+    out[4 * g + 2] = static_cast<uint16_t>(b[0]) | (static_cast<uint32_t>(static_cast<uint16_t>(b[2])) << 16);
+    out[4 * g + 3] = static_cast<uint16_t>(b[1]) | (static_cast<uint32_t>(static_cast<uint16_t>(b[3])) << 16);
+  }
+}
+
+// Two outputs (patches A, B) x two output channels (weights w, w + stride), CMSIS-NN's 2x2
+// scheme: each weight word is unpacked once and used for both patches.
+// acc = {A.w0, A.w1, B.w0, B.w1}; ab = pack_pairs_interleaved(A, B); va, vb hold the n % 4 tails.
+inline void dot2x2_paired(const uint32_t* ab, const int16_t* va, const int16_t* vb, int32_t n, const int8_t* w,
+                          int32_t stride, int32_t acc[4]) {
+  int32_t a0 = acc[0], a1 = acc[1], b0 = acc[2], b1 = acc[3];
+  const int32_t groups = n >> 2;
+  const int8_t* wp = w;
+  const uint32_t* p = ab;
+  for (int32_t g = 0; g < groups; ++g, wp += 4, p += 4) {
+    uint32_t q0, q1;
+    memcpy(&q0, wp, 4);
+    memcpy(&q1, wp + stride, 4);
+    const uint32_t w0e = __sxtb16(q0), w0o = sxtb16_ror8(q0);
+    const uint32_t w1e = __sxtb16(q1), w1o = sxtb16_ror8(q1);
+    a0 = __smlad(p[0], w0e, a0);
+    a0 = __smlad(p[1], w0o, a0);
+    a1 = __smlad(p[0], w1e, a1);
+    a1 = __smlad(p[1], w1o, a1);
+    b0 = __smlad(p[2], w0e, b0);
+    b0 = __smlad(p[3], w0o, b0);
+    b1 = __smlad(p[2], w1e, b1);
+    b1 = __smlad(p[3], w1o, b1);
+  }
+  for (int32_t i = 4 * groups; i < n; ++i) {
+    a0 += va[i] * w[i];
+    a1 += va[i] * w[i + stride];
+    b0 += vb[i] * w[i];
+    b1 += vb[i] * w[i + stride];
+  }
+  acc[0] = a0;
+  acc[1] = a1;
+  acc[2] = b0;
+  acc[3] = b1;
 }
 
 inline int32_t dot_paired(const uint32_t* pairs, const int16_t* v, int32_t n, const int8_t* w, int32_t acc) {
