@@ -426,6 +426,7 @@ void Renderer::render(const Scene& scene, std::vector<uint8_t>& rgb) {
   };
 
   std::vector<CamVert> verts;
+  std::vector<char> below;            // shadow pass: vertex under the receiving face
   std::vector<int> receivers;         // shape indices of the shadow receivers
   std::vector<float> receiver_ratio;  // shadowed / lit intensity per receiver
   for (size_t k = 0; k < scene.shapes.size(); ++k) {
@@ -511,18 +512,22 @@ void Renderer::render(const Scene& scene, std::vector<uint8_t>& rgb) {
         const Vec3 t_ws = translation_of(s.world_from_shape);
         const double zc = dot({R_cw.m[2][0], R_cw.m[2][1], R_cw.m[2][2]}, t_ws) + t_cw.z;
         const ShapeMesh sm = shape_mesh(s, level_of(s, zc));
+        if (dot(n, t_ws) - d + sm.bound_radius <= 0) continue;  // wholly under the face: no shadow on it
         const UnitMesh& mesh = *sm.mesh;
         verts.resize(mesh.vertices.size());
+        below.resize(mesh.vertices.size());
         for (size_t i = 0; i < mesh.vertices.size(); ++i) {
           const MeshVertex& mv = mesh.vertices[i];
           const Vec3 p_local = {double(sm.sx * mv.ux), double(sm.sy * mv.uy), double(sm.sz * mv.uz + mv.cap * sm.h)};
           Vec3 p = add(mul(R_ws, p_local), t_ws);
           const double above = dot(n, p) - d;
+          below[i] = above <= 0;
           if (above > 0) {
             const double tr = -above / nL;  // along the light down to the plane
             p = {p.x + L.x * tr, p.y + L.y * tr, p.z + L.z * tr};
           } else {
             p = {p.x - n.x * above, p.y - n.y * above, p.z - n.z * above};  // parts below: straight up
+            // (a pole standing through the table shades only its own footprint there)
           }
           const Vec3 c = add(mul(R_cw, p), t_cw);
           verts[i] = CamVert{float(c.x), float(c.y), float(c.z), 0.f, 0.f, 0.f};
@@ -530,6 +535,7 @@ void Renderer::render(const Scene& scene, std::vector<uint8_t>& rgb) {
         const int tris = mesh.triangles();
         for (int tri = 0; tri < tris; ++tri) {
           const uint16_t* ix = &mesh.indices[3 * tri];
+          if (below[ix[0]] && below[ix[1]] && below[ix[2]]) continue;  // under the face
           stats_.shadow_triangles += draw_triangle(f, verts[ix[0]], verts[ix[1]], verts[ix[2]], mark);
         }
       }

@@ -255,6 +255,12 @@ TEST(Render, DropShadowDarkensTheTableWhereTheLightIsBlocked) {
   EXPECT_NEAR(shadowed[at], lit[at] * ratio, 2.0);
   EXPECT_EQ(shadowed[away], lit[away]);
   EXPECT_NE(lit, shadowed);
+  // A shape under the table (a pedestal, say) casts nothing onto its top.
+  s.shapes[1].world_from_shape.translation() = Eigen::Vector3d(-0.1, 0, -0.2);
+  r.render(s, shadowed);
+  s.shadows = false;
+  r.render(s, lit);
+  EXPECT_EQ(lit, shadowed);
 }
 
 TEST(Render, SameSceneGivesIdenticalBytes) {
