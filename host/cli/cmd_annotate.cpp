@@ -34,7 +34,10 @@ void add_tracker_options(CLI::App& app, data::TrackerParams& p) {
   app.add_option("--min-eig", p.min_eig, "LK minimum eigenvalue threshold")->capture_default_str();
   app.add_option("--border", p.border, "margin to the image edge below which a track is lost [px]")
       ->capture_default_str();
-  app.add_flag("--color", p.color, "track on RGB instead of grey");
+  app.add_option("--color", p.color, "track on RGB (1) or grey (0)")->capture_default_str();
+  app.add_option("--min-ncc", p.min_template_ncc, "occlusion check: min NCC to the frame-0 patch, 0 = off")
+      ->capture_default_str();
+  app.add_option("--anchor-jump", p.anchor_jump, "frame-0 drift correction limit [px], 0 = off")->capture_default_str();
 }
 
 void run() {
@@ -64,7 +67,9 @@ void run() {
       {"fb_threshold_px", args.tracker.fb_threshold},
       {"min_eig", args.tracker.min_eig},
       {"border_px", args.tracker.border},
-      {"color", args.tracker.color}};
+      {"color", args.tracker.color},
+      {"anchor_jump_px", args.tracker.anchor_jump},
+      {"min_template_ncc", args.tracker.min_template_ncc}};
   TrackReport report;
   int clicked = 0, skipped = 0;
   Progress progress("annotate", info.num_episodes);

@@ -23,17 +23,29 @@ bool inside(const cv::Point2f& p, int w, int h, double border) {
          p.y <= h - 1 - border;
 }
 
+std::vector<TrackStep> track_images_from(const cv::Mat& prev, const cv::Mat& next,
+                                         const std::vector<Eigen::Vector2d>& points,
+                                         const std::vector<Eigen::Vector2d>& initial, const TrackerParams& prm);
+
 std::vector<TrackStep> track_images(const cv::Mat& prev, const cv::Mat& next, const std::vector<Eigen::Vector2d>& points,
                                     const TrackerParams& prm) {
+  return track_images_from(prev, next, points, {}, prm);
+}
+
+// As above; `initial` (same size as points, or empty) seeds the forward search.
+std::vector<TrackStep> track_images_from(const cv::Mat& prev, const cv::Mat& next, const std::vector<Eigen::Vector2d>& points,
+                                         const std::vector<Eigen::Vector2d>& initial, const TrackerParams& prm) {
   std::vector<TrackStep> out(points.size());
   if (points.empty()) return out;
   std::vector<cv::Point2f> p0, p1, pb;
   for (const Eigen::Vector2d& p : points) p0.emplace_back(static_cast<float>(p.x()), static_cast<float>(p.y()));
+  for (const Eigen::Vector2d& p : initial) p1.emplace_back(static_cast<float>(p.x()), static_cast<float>(p.y()));
   std::vector<uchar> st_f, st_b;
   std::vector<float> err_f, err_b;
   const cv::Size win(prm.window, prm.window);
   const cv::TermCriteria crit(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, prm.max_iterations, prm.epsilon);
-  cv::calcOpticalFlowPyrLK(prev, next, p0, p1, st_f, err_f, win, prm.levels, crit, 0, prm.min_eig);
+  cv::calcOpticalFlowPyrLK(prev, next, p0, p1, st_f, err_f, win, prm.levels, crit,
+                           initial.empty() ? 0 : cv::OPTFLOW_USE_INITIAL_FLOW, prm.min_eig);
   // Backward pass from the forward result, without a prior: a consistent track returns to
   // where it started.
   cv::calcOpticalFlowPyrLK(next, prev, p1, pb, st_b, err_b, win, prm.levels, crit, 0, prm.min_eig);
@@ -47,6 +59,15 @@ std::vector<TrackStep> track_images(const cv::Mat& prev, const cv::Mat& next, co
   }
   return out;
 }
+// NCC of the (window x window) patches of a around pa and b around pb, sub-pixel (bilinear).
+double patch_ncc(const cv::Mat& a, const Eigen::Vector2d& pa, const cv::Mat& b, const Eigen::Vector2d& pb, int window) {
+  cv::Mat wa, wb;
+  cv::getRectSubPix(a, cv::Size(window, window), cv::Point2f(float(pa.x()), float(pa.y())), wa, CV_32F);
+  cv::getRectSubPix(b, cv::Size(window, window), cv::Point2f(float(pb.x()), float(pb.y())), wb, CV_32F);
+  cv::Mat r;
+  cv::matchTemplate(wb, wa, r, cv::TM_CCOEFF_NORMED);
+  return r.at<float>(0, 0);
+}
 }  // namespace
 
 void validate_tracker_params(const TrackerParams& p) {
@@ -58,6 +79,8 @@ void validate_tracker_params(const TrackerParams& p) {
   require(p.fb_threshold > 0, "forward-backward threshold must be > 0 px");
   require(p.min_eig >= 0, "min eigenvalue threshold must be >= 0");
   require(p.border >= 0, "border margin must be >= 0 px");
+  require(p.anchor_jump >= 0, "anchor jump must be >= 0 px");
+  require(p.min_template_ncc >= 0 && p.min_template_ncc <= 1, "template NCC threshold must be in 0..1");
 }
 
 std::vector<TrackStep> track_points(const uint8_t* prev, const uint8_t* next, int width, int height,
@@ -102,6 +125,7 @@ void annotate_camera(Episode& ep, int cam, const FirstFrameClicks& clicks, const
   }
   if (live.empty()) return;
   cv::Mat prev = to_tracking_image(ep.frame(cam, 0), camera.width, camera.height, params.color);
+  const cv::Mat first = prev;
   std::vector<bool> lost(K, false);
   for (int t = 1; t < T; ++t) {
     cv::Mat next = to_tracking_image(ep.frame(cam, t), camera.width, camera.height, params.color);
@@ -113,6 +137,21 @@ void annotate_camera(Episode& ep, int cam, const FirstFrameClicks& clicks, const
         ids.push_back(k);
       }
     std::vector<TrackStep> steps = track_images(prev, next, pts, params);
+    if (params.anchor_jump > 0) {
+      std::vector<Eigen::Vector2d> origin, guess;
+      for (size_t i = 0; i < ids.size(); ++i) {
+        origin.push_back(*clicks[ids[i]]);
+        guess.push_back(steps[i].pos);
+      }
+      std::vector<TrackStep> anchored = track_images_from(first, next, origin, guess, params);
+      for (size_t i = 0; i < ids.size(); ++i)
+        if (steps[i].ok && anchored[i].ok && (anchored[i].pos - steps[i].pos).norm() <= params.anchor_jump)
+          steps[i].pos = anchored[i].pos;
+    }
+    if (params.min_template_ncc > 0)
+      for (size_t i = 0; i < ids.size(); ++i)
+        if (steps[i].ok && patch_ncc(first, *clicks[ids[i]], next, steps[i].pos, params.window) < params.min_template_ncc)
+          steps[i].ok = false;
     for (size_t i = 0; i < ids.size(); ++i) {
       const int k = ids[i];
       if (steps[i].ok) {

@@ -15,16 +15,25 @@
 
 namespace dpga::data {
 
-// Defaults tuned for 128x96 frames (docs/tracker.md has the sweep).
+// Defaults tuned on recorded 128x96 demonstrations (docs/tracker.md has the sweep).
 struct TrackerParams {
-  int window = 15;             // LK integration window side [px], odd, at every pyramid level
+  int window = 11;             // LK integration window side [px], odd, at every pyramid level
   int levels = 2;              // pyramid levels above full resolution (0 = no pyramid)
   int max_iterations = 30;     // per level
   double epsilon = 0.01;       // [px] stop when the update is smaller
   double fb_threshold = 1.0;   // [px] forward-backward error above which the point is lost
   double min_eig = 1e-4;       // OpenCV minEigThreshold (normalised by the window area)
   double border = 0.0;         // [px] a point closer than this to the image edge is lost
-  bool color = false;          // track on the RGB image (3 channels) instead of grey
+  bool color = true;           // track on RGB (3 channels); grey loses the red ring on the green table
+  // Drift correction: after each frame-to-frame step, LK from the frame-0 template (click
+  // position in frame 0) to the new frame, started at the frame-to-frame estimate; its result
+  // replaces the estimate when it passes its own forward-backward check and moves it by at
+  // most this much [px]. 0 = off (pure frame-to-frame tracking).
+  double anchor_jump = 0.0;
+  // Occlusion check: normalised cross-correlation between the window around the click in
+  // frame 0 and the window around the tracked position; below this the keypoint is lost
+  // (something else now covers it, e.g. the gripper). 0 = off.
+  double min_template_ncc = 0.5;
 };
 
 // One point tracked from a frame to the next.

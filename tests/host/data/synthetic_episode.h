@@ -23,6 +23,7 @@ struct SyntheticOptions {
   int occlude_from = -1;
   double occ_x0 = 0, occ_x1 = 0, occ_y0 = 0, occ_y1 = 0;
   uint64_t seed = 7;
+  double blob_rotation_per_step = 0.0;  // [rad] the blob's texture turns about its centre
 };
 
 inline double smoothstep(double e0, double e1, double x) {
@@ -92,7 +93,9 @@ inline Episode make_synthetic_episode(const SyntheticOptions& o = {}) {
       for (int x = 0; x < W; ++x) {
         const double dx = x - c.x(), dy = y - c.y();
         const double a = 1.0 - smoothstep(o.radius - 1.5, o.radius + 1.5, std::hypot(dx, dy));
-        double g = a * blob(dx, dy) + (1 - a) * background(x, y);
+        const double th = o.blob_rotation_per_step * t;
+        const double rx = std::cos(th) * dx + std::sin(th) * dy, ry = -std::sin(th) * dx + std::cos(th) * dy;
+        double g = a * blob(rx, ry) + (1 - a) * background(x, y);
         bool occluded = o.occlude_from >= 0 && t >= o.occlude_from && x >= o.occ_x0 && x <= o.occ_x1 &&
                         y >= o.occ_y0 && y <= o.occ_y1;
         if (occluded) g = 60;

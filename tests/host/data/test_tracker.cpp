@@ -155,6 +155,45 @@ TEST(Tracker, ForwardBackwardCheck) {
   EXPECT_FALSE(s[0].ok) << "an (almost) zero threshold rejects even a good track";
 }
 
+TEST(Tracker, TemplateNccFlagsAChangedAppearance) {
+  // The blob's texture turns 4 degrees a frame about its (fixed) centre: frame-to-frame LK
+  // follows it, but after ~45 degrees the patch no longer resembles the clicked one.
+  synth::SyntheticOptions o;
+  o.steps = 40;
+  o.path = [](int) { return Eigen::Vector2d(60.3, 45.6); };
+  o.blob_rotation_per_step = 4.0 * M_PI / 180.0;
+  Episode ep = synth::make_synthetic_episode(o);
+  TrackerParams off;
+  off.min_template_ncc = 0;
+  annotate_camera(ep, 0, truth_clicks(ep), off);
+  for (int t = 1; t < o.steps; ++t) EXPECT_EQ(status(ep, t, 0), kTracked) << "without the check, t=" << t;
+  TrackerParams on;
+  on.min_template_ncc = 0.5;
+  annotate_camera(ep, 0, truth_clicks(ep), on);
+  int first_lost = -1;
+  for (int t = 1; t < o.steps && first_lost < 0; ++t)
+    if (status(ep, t, 0) == kLost) first_lost = t;
+  EXPECT_GT(first_lost, 3) << "small rotations keep the track";
+  EXPECT_LT(first_lost, 30) << "a 120 degree turn must fail the NCC check";
+}
+
+TEST(Tracker, AnchorCorrectionDoesNotHurtARigidTrack) {
+  synth::SyntheticOptions o;
+  o.steps = 50;
+  o.path = [](int t) { return Eigen::Vector2d(30.37 + 0.9 * t, 40.61 + 0.45 * t); };
+  Episode ep = synth::make_synthetic_episode(o);
+  TrackReport plain, anchored;
+  annotate_camera(ep, 0, truth_clicks(ep), TrackerParams{});
+  plain.add(ep);
+  TrackerParams p;
+  p.anchor_jump = 1.0;
+  annotate_camera(ep, 0, truth_clicks(ep), p);
+  anchored.add(ep);
+  EXPECT_EQ(anchored.overall().lost_frames, 0);
+  EXPECT_LE(anchored.overall().p95_px, plain.overall().p95_px + 0.02);
+  EXPECT_LT(anchored.overall().median_px, 0.25);
+}
+
 TEST(Tracker, RejectsBadParametersAndClicks) {
   synth::SyntheticOptions o;
   o.steps = 3;
