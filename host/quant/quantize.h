@@ -1,0 +1,95 @@
+#pragma once
+// The quantizer (docs/quantization.md): a float executor of the integer graph's topology
+// (channels-last, the float meaning of every integer op of docs/model-format.md §3) that
+//   1. calibrates: records the range of every quantized tensor over calibration samples, on the
+//      encoder and on EVERY DDIM step of the float sampler (the denoiser's ranges move with t);
+//   2. emits: derives every integer parameter (folded BN, int8 per-channel weights, int32
+//      biases, multipliers/shifts, LUTs, FiLM step tables, DDIM coefficients, A^+) into a
+//      QuantizedModel;
+// and the float-vs-integer report (keypoints in px, DDIM actions RMS from the same noise).
+#include <cstdint>
+#include <map>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "policy/dpga_model.h"
+#include "policy/training_data.h"
+#include "quant/int_reference.h"
+#include "quant/quantized_model.h"
+
+namespace dpga::quant {
+
+// One policy input: To frames (oldest first), each all cameras [C][H][W][3] RGB, raw state.
+struct PolicySample {
+  std::vector<std::vector<uint8_t>> frames;  // [To] x [C*H*W*3]
+  std::vector<double> state;                 // [To * Ds] raw (dataset units)
+};
+
+struct Range {
+  double lo = 1e300, hi = -1e300;
+  void add(double v) {
+    if (v < lo) lo = v;
+    if (v > hi) hi = v;
+  }
+};
+using RangeMap = std::map<uint32_t, Range>;
+
+// Float execution of the graph; with `record` set it records ranges, with `emit` set it writes
+// the integer parameters derived from `ranges` into the model.
+class FloatGraph {
+ public:
+  FloatGraph(policy::DpgaNet<float>& net, const policy::Normalizer& state_norm, const policy::Normalizer& action_norm);
+
+  // Per camera: features [K][E] and keypoints [K][2] (unit coordinates).
+  struct Encoding {
+    std::vector<std::vector<float>> features, keypoints;
+  };
+  Encoding encode(const uint8_t* rgb);
+  // Mish(global cond) [Dg]; overrides as in IntReference (unit Q16 coordinates) or nullptr.
+  std::vector<float> mish_cond(const Encoding* frames, const double* state_raw, const KeypointOverride* overrides);
+  std::vector<float> unet(const std::vector<float>& x, int k, const std::vector<float>& mg);
+  // DDIM from the same initial noise as the target (gaussian_q12 / 4096); returns x_0 [Ta][Da].
+  std::vector<float> sample(const std::vector<float>& mg, uint64_t seed, std::vector<std::vector<float>>* eps_trace = nullptr);
+
+  RangeMap* record = nullptr;
+  QuantizedModel* emit = nullptr;
+  const RangeMap* ranges = nullptr;
+
+  const fmt::Dims& dims() const { return d_; }
+  std::vector<int> timesteps() const;
+
+ private:
+  struct Impl;
+  policy::DpgaNet<float>& net_;
+  policy::Normalizer sn_, an_;
+  fmt::Dims d_;
+};
+
+// Dimensions of a DP-GA model (its config + variant); throws for variants without a format.
+fmt::Dims dims_of(const policy::PolicyConfig& cfg, policy::Variant variant);
+
+QuantizedModel quantize_model(policy::DpgaNet<float>& net, const policy::Normalizer& state_norm,
+                              const policy::Normalizer& action_norm, const std::vector<PolicySample>& calibration,
+                              const std::string& task);
+
+struct QuantReport {
+  int samples = 0;
+  double kp_mean_px = 0, kp_max_px = 0;      // |int - float| keypoint distance, pixels
+  double action_rms = 0, action_max = 0;     // normalized units, same initial noise
+  double eps_rms_first = 0;                  // first DDIM step eps RMS (Q12 units / 4096)
+  nlohmann::json to_json() const;
+};
+
+QuantReport compare_float_int(policy::DpgaNet<float>& net, const policy::Normalizer& state_norm,
+                              const policy::Normalizer& action_norm, const QuantizedModel& model,
+                              const std::vector<PolicySample>& samples, uint64_t seed);
+
+// Synthetic frames (smooth gradients + random rectangles) for models without a dataset.
+std::vector<PolicySample> synthetic_samples(const fmt::Dims& d, int count, uint64_t seed);
+
+// Raw state [Ds] (double) -> Q16 int32, saturated.
+std::vector<int32_t> state_to_q16(const std::vector<double>& state);
+
+}  // namespace dpga::quant

@@ -1,0 +1,5 @@
+file(GLOB _tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
+foreach(src ${_tests})
+  get_filename_component(name ${src} NAME_WE)
+  dpga_host_gtest(NAME quant_${name} SOURCES ${src} LIBS dpga_quant)
+endforeach()
