@@ -33,32 +33,16 @@ inline void print_u32(uint32_t v) {
   do { buf[10 - n++] = static_cast<char>('0' + v % 10u); v /= 10u; } while (v != 0);
   dpga_port_write(buf + 11 - n, static_cast<size_t>(n));
 }
+inline void print_u64(uint64_t v) {
+  char buf[20];
+  int n = 0;
+  do { buf[19 - n++] = static_cast<char>('0' + v % 10u); v /= 10u; } while (v != 0);
+  dpga_port_write(buf + 20 - n, static_cast<size_t>(n));
+}
 inline void print_i64(int64_t v) {
-  if (v < 0) {
-    print("-");
-    // Print the magnitude in two parts so INT64_MIN is fine.
-    const uint64_t m = static_cast<uint64_t>(-(v + 1)) + 1u;
-    if (m >= 1000000000u) {
-      print_i64(static_cast<int64_t>(m / 1000000000u));
-      uint32_t low = static_cast<uint32_t>(m % 1000000000u);
-      char buf[9];
-      for (int i = 8; i >= 0; --i) { buf[i] = static_cast<char>('0' + low % 10u); low /= 10u; }
-      dpga_port_write(buf, 9);
-    } else {
-      print_u32(static_cast<uint32_t>(m));
-    }
-    return;
-  }
-  const uint64_t m = static_cast<uint64_t>(v);
-  if (m >= 1000000000u) {
-    print_i64(static_cast<int64_t>(m / 1000000000u));
-    uint32_t low = static_cast<uint32_t>(m % 1000000000u);
-    char buf[9];
-    for (int i = 8; i >= 0; --i) { buf[i] = static_cast<char>('0' + low % 10u); low /= 10u; }
-    dpga_port_write(buf, 9);
-  } else {
-    print_u32(static_cast<uint32_t>(m));
-  }
+  if (v < 0) print("-");
+  // Magnitude via unsigned negation so INT64_MIN is fine.
+  print_u64(v < 0 ? static_cast<uint64_t>(0) - static_cast<uint64_t>(v) : static_cast<uint64_t>(v));
 }
 inline void print_hex32(uint32_t v) {
   char buf[10] = {'0', 'x'};

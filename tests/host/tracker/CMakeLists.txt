@@ -9,4 +9,6 @@ target_include_directories(tracker_test_vs_opencv PRIVATE ${OpenCV_INCLUDE_DIRS}
 if(TARGET dpga_data)
   dpga_host_gtest(NAME tracker_test_episodes SOURCES test_tracker_episodes.cpp
     LIBS dpga_target dpga_data ${OpenCV_LIBS} TIMEOUT 600)
+  # Without a recorded dataset the test skips; make ctest say so instead of "Passed".
+  set_tests_properties(tracker_test_episodes PROPERTIES SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")
 endif()
