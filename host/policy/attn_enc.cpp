@@ -86,7 +86,7 @@ void AttnEnc<T>::forward(const Tensor<T>& images, Tensor<T>& f, Tensor<T>& p) {
                                                         " does not match the config's image size");
   input_proj.forward(fmap_, proj_);
   nn::nchw_to_tokens(proj_, src_);
-  if (pos_.dim(0) != N || pos_.rank() != 3) {
+  if (pos_.rank() != 3 || pos_.dim(0) != N) {
     broadcast_rows(pos_one_, N, pos_);
     tgt0_.zeros({N, K_, E_});
   }
