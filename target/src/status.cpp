@@ -18,7 +18,6 @@ const char* status_name(Status status) {
     case kErrBlobBadVersion: return "model blob unsupported version";
     case kErrBlobCrcMismatch: return "model blob CRC mismatch";
     case kErrBlobMalformed: return "model blob malformed";
-    case kErrBlobMissingSection: return "model blob section missing";
   }
   return "unknown status";
 }

@@ -8,5 +8,3 @@ foreach(name fixed_point gaussian)
   dpga_host_gtest(NAME shared_test_${name} SOURCES test_${name}.cpp LIBS dpga_shared TIMEOUT 120)
   target_include_directories(shared_test_${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${DPGA_ROOT}/tests/target)
 endforeach()
-
-dpga_host_gtest(NAME shared_test_blob_writer SOURCES test_blob_writer.cpp LIBS dpga_target TIMEOUT 60)

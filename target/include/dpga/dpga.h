@@ -29,49 +29,16 @@ enum Status : int32_t {
   kErrNoReference = 5,        // tracker: no reference frame yet (call tracker_set_reference)
   kErrSizeMismatch = 6,       // input dimensions differ from those given at init
   kErrMisaligned = 7,         // a buffer that must be 16-byte aligned is not
-  // Model blob statuses (loader): reserved range 16..31.
+  // Model blob statuses (the loader; checks and order in docs/model-format.md): 16..31.
   kErrBlobTruncated = 16,
   kErrBlobBadMagic = 17,
   kErrBlobBadVersion = 18,
   kErrBlobCrcMismatch = 19,
   kErrBlobMalformed = 20,
-  kErrBlobMissingSection = 21,
 };
 
 // A short constant name for a status ("ok", "null pointer", ...), for logs.
 const char* status_name(Status status);
-
-// ---------------------------------------------------------------------------------------------
-// Model blob container (shared/include/dpga_shared/blob_format.h): header, section table and
-// 16-byte aligned sections under one CRC32. blob_open validates everything once; afterwards
-// sections are read in place (the blob is never copied). What the sections mean is the model
-// format's business (docs/model-format.md).
-
-struct BlobView {
-  const uint8_t* base;       // the blob (16-byte aligned)
-  uint32_t total_size;
-  uint32_t section_count;
-  uint16_t version_major;
-  uint16_t version_minor;
-};
-
-struct BlobSection {
-  uint32_t tag;
-  uint32_t flags;
-  const uint8_t* data;  // inside the blob, 16-byte aligned
-  uint32_t size;
-};
-
-// Checks, in this order: null (kErrNullPointer), 16-byte alignment of `data` (kErrMisaligned),
-// size >= header (kErrBlobTruncated), magic (kErrBlobBadMagic), major version
-// (kErrBlobBadVersion), total_size <= size (kErrBlobTruncated), CRC (kErrBlobCrcMismatch), then
-// the structure (kErrBlobMalformed): reserved bytes zero, section table inside the blob, every
-// section 16-byte aligned, after the table, inside the blob, in increasing non-overlapping order,
-// tags unique. Bytes after total_size are ignored.
-Status blob_open(const void* data, size_t size, BlobView* view);
-
-// The section with `tag` (kErrBlobMissingSection if there is none).
-Status blob_section(const BlobView& view, uint32_t tag, BlobSection* section);
 
 // ---------------------------------------------------------------------------------------------
 // Images: 8-bit, row-major, `stride` bytes between rows (>= width * channels).
