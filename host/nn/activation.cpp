@@ -74,8 +74,10 @@ void Dropout<T>::forward(const Tensor<T>& x, Tensor<T>& y) {
   }
   mask_.resize(x.size());
   const T keep = static_cast<T>(1.0 / (1.0 - p_));
+  // drop when a 32-bit draw falls below p * 2^32 (one integer compare per element)
+  const uint64_t threshold = static_cast<uint64_t>(p_ * 4294967296.0);
   for (size_t i = 0; i < x.size(); ++i) {
-    mask_[i] = rng_.uniform() < p_ ? T(0) : keep;
+    mask_[i] = rng_.next_u32() < threshold ? T(0) : keep;
     y[i] = x[i] * mask_[i];
   }
 }

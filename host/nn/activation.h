@@ -30,7 +30,8 @@ class Mish {
   const Tensor<T>* x_ = nullptr;
 };
 
-// Dropout(p): train: y = x * m, m = 0 with probability p else 1/(1-p), drawn from the layer's
+// Dropout(p): train: y = x * m, m = 0 with probability p else 1/(1-p) (drop when a 32-bit
+// draw < p * 2^32, elements in order), drawn from the layer's
 // own Rng (seeded at construction; each forward advances it, so a run is reproducible);
 // eval or p == 0: identity.  Cache: the mask (layer-owned).  Backward: dx = dy * m (assigned).
 template <typename T>
