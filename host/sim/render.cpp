@@ -336,6 +336,7 @@ void check_shape(const Shape& s, size_t index) {
   for (int i = 0; i < used; ++i)
     require(std::isfinite(s.size[i]) && s.size[i] >= 0,
             "render: shape " + std::to_string(index) + " has a negative or non-finite size");
+  require(s.color.allFinite(), "render: shape " + std::to_string(index) + " has a non-finite colour");
   if (s.texture)
     require(s.texture->width > 0 && s.texture->height > 0 &&
                 s.texture->rgb.size() == static_cast<size_t>(s.texture->width) * s.texture->height * 3,
@@ -403,6 +404,9 @@ void Renderer::render(const Scene& scene, std::vector<uint8_t>& rgb) {
     n = {n.x / len, n.y / len, n.z / len};
   }
 
+  require(std::isfinite(scene.ambient) && std::isfinite(scene.key_light) && std::isfinite(scene.fill_light) &&
+              std::isfinite(scene.shadow_strength) && scene.background.allFinite(),
+          "render: scene lights, shadow strength and background must be finite");
   const size_t samples = static_cast<size_t>(f.W) * f.H;
   depth_.assign(samples, 0.f);
   color_.resize(samples * 3);

@@ -69,7 +69,8 @@ class Renderer {
   // Throws dpga::Error on a camera without a positive size and focal lengths, or bad options.
   explicit Renderer(const Camera& camera, const RenderOptions& options = {});
   // Renders `scene` into rgb (height x width x 3, row-major), resized as needed. Throws
-  // dpga::Error on a shape with a non-finite pose or a negative / non-finite size.
+  // dpga::Error on a shape with a non-finite pose, colour or size, a negative size, a texture whose
+  // byte count does not match its size, or non-finite light strengths.
   void render(const Scene& scene, std::vector<uint8_t>& rgb);
   const Camera& camera() const { return camera_; }
   const RenderOptions& options() const { return options_; }

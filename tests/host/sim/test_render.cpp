@@ -347,6 +347,14 @@ TEST(Render, BadInputIsAnError) {
   EXPECT_THROW(r.render(s, rgb), dpga::Error);
   s.shapes = {make(Shape::Kind::Box, {0, NAN, 0}, {0.1, 0.1, 0.1})};
   EXPECT_THROW(r.render(s, rgb), dpga::Error);
+  s.shapes = {make(Shape::Kind::Box, {0, 0, 0}, {0.1, 0.1, 0.1}, {NAN, 0, 0})};
+  EXPECT_THROW(r.render(s, rgb), dpga::Error);
+  s.shapes = {make(Shape::Kind::Box, {0, 0, 0}, {0.1, 0.1, 0.1})};
+  s.ambient = INFINITY;
+  EXPECT_THROW(r.render(s, rgb), dpga::Error);
+  s.ambient = 0.3f;
+  r.render(s, rgb);  // and a good scene still renders after errors
+  EXPECT_EQ(rgb.size(), 32u * 24u * 3u);
   Texture broken;
   broken.width = 4;
   broken.height = 4;
