@@ -5,6 +5,7 @@
 #include "dpga/dpga.h"
 #include "dpga_shared/crc32.h"
 #include "dpga_shared/fixed_point.h"
+#include "dpga_shared/gaussian.h"
 #include "dpga_shared/philox.h"
 #include "harness.h"
 
@@ -357,7 +358,106 @@ void test_norms() {
   hash_bytes(out16, sizeof out16);
 }
 
-constexpr uint32_t kKernelsHash = 0x7e9341ddu;  // x86-64
+int64_t rhaz64(int64_t x, int e) { return fx::rounding_divide_by_pot64(x, e); }
+int32_t sat32(int64_t v) { return v > 2147483647 ? 2147483647 : (v < -2147483647 - 1 ? -2147483647 - 1 : static_cast<int32_t>(v)); }
+int32_t sat8(int64_t v) { return v > 127 ? 127 : (v < -128 ? -128 : static_cast<int32_t>(v)); }
+int32_t sat16(int64_t v) { return v > 32767 ? 32767 : (v < -32768 ? -32768 : static_cast<int32_t>(v)); }
+
+// The graph operations of docs/quantization.md section 2, against the formulas as written there.
+void test_graph_ops() {
+  int32_t mismatches = 0;
+  // P x V for head 1 of 2 (D = 4, E = 8), Lq = 3, Lk = 6.
+  static int16_t probs[3 * 6];
+  static int8_t v[6 * 8], o[3 * 8];
+  for (int32_t i = 0; i < 18; ++i) probs[i] = static_cast<int16_t>(philox_block(90, static_cast<uint64_t>(i), 1).v[0] & 0x7FFF);
+  fill_s8(v, sizeof v, 50);
+  for (int32_t i = 0; i < 24; ++i) o[i] = 99;
+  pv_s16_s8(probs, v, -3, 3, 6, 8, 1, 4, 1 << 30, -14, 2, o);
+  for (int32_t m = 0; m < 3; ++m)
+    for (int32_t n = 0; n < 8; ++n) {
+      if (n < 4) { mismatches += o[m * 8 + n] != 99; continue; }  // other head untouched
+      int32_t acc = 0;
+      for (int32_t k = 0; k < 6; ++k) acc += probs[m * 6 + k] * (v[k * 8 + n] + 3);
+      mismatches += o[m * 8 + n] != sat8(sat32(int64_t{fx::requantize(acc, 1 << 30, -14)} + 2));
+    }
+  hash_bytes(o, sizeof o);
+  // FiLM with int16 scales, concat, head, override, conversions.
+  static int8_t h[5 * 6], y[5 * 6], a[5 * 2], b[5 * 3], cat[5 * 5], f[8], wh[2 * 8], z[8];
+  static int16_t sc[6];
+  static int32_t bc[6], kp[2], hb[2] = {100, -250}, hm[2] = {1 << 30, 1 << 30}, hs[2] = {2, 3};
+  fill_s8(h, sizeof h, 51);
+  fill_s8(a, sizeof a, 52);
+  fill_s8(b, sizeof b, 53);
+  fill_s8(f, sizeof f, 54);
+  fill_s8(wh, sizeof wh, 55, -127, 127);
+  for (int32_t c = 0; c < 6; ++c) {
+    sc[c] = static_cast<int16_t>(c * 5000 - 12000);
+    bc[c] = c * 100000 - 200000;
+  }
+  film_s8(h, 4, 5, 6, sc, bc, 1 << 30, -10, -1, y);
+  for (int32_t t = 0; t < 5; ++t)
+    for (int32_t c = 0; c < 6; ++c)
+      mismatches += y[t * 6 + c] != sat8(sat32(int64_t{fx::requantize(sat32(int64_t{sc[c]} * (h[t * 6 + c] - 4) + bc[c]), 1 << 30, -10)} - 1));
+  concat_s8(a, 1, 1 << 30, 1, 2, b, -2, 1431655765, 0, 3, 5, 3, cat);
+  for (int32_t t = 0; t < 5; ++t)
+    for (int32_t c = 0; c < 5; ++c) {
+      const int32_t want = c < 2 ? sat8(sat32(int64_t{fx::requantize(a[t * 2 + c] - 1, 1 << 30, 1)} + 3))
+                                 : sat8(sat32(int64_t{fx::requantize(b[t * 3 + c - 2] + 2, 1431655765, 0)} + 3));
+      mismatches += cat[t * 5 + c] != want;
+    }
+  head_q16(f, 7, 8, wh, hb, hm, hs, 2, kp);
+  for (int32_t j = 0; j < 2; ++j) {
+    int32_t acc = hb[j];
+    for (int32_t i = 0; i < 8; ++i) acc += (f[i] - 7) * wh[j * 8 + i];
+    mismatches += kp[j] != fx::requantize(acc, hm[j], hs[j]);
+  }
+  static int32_t pinv[8 * 2], kb[2] = {30 << 16, 20 << 16};
+  fill_s32(pinv, 16, 56, 1 << 28);
+  const int32_t clicks[2] = {35 << 16, 12 << 16};
+  override_s8(clicks, pinv, kb, 2, 8, -5, z);
+  for (int32_t i = 0; i < 8; ++i) {
+    const int64_t sum = int64_t{pinv[2 * i]} * (clicks[0] - kb[0]) + int64_t{pinv[2 * i + 1]} * (clicks[1] - kb[1]);
+    mismatches += z[i] != sat8(int64_t{sat32(rhaz64(sum, 30))} - 5);
+  }
+  // Clicks far outside the image saturate, never overflow (UBSan would flag it).
+  const int32_t extreme[2] = {INT32_MAX, INT32_MIN};
+  override_s8(extreme, pinv, kb, 2, 8, -5, z);
+  hash_bytes(z, sizeof z);
+  const int32_t state[4] = {0, 65536, -3 * (1 << 20), INT32_MAX};
+  int8_t qs[4];
+  convert_q16_s8(state, 4, 1 << 30, -9, 10, qs);
+  for (int32_t i = 0; i < 4; ++i) mismatches += qs[i] != sat8(int64_t{fx::requantize(state[i], 1 << 30, -9)} + 10);
+  const int32_t mid[4] = {0, 1 << 16, -(1 << 18), 5}, inv_half[4] = {1 << 16, 1 << 15, 12345, INT32_MAX};
+  int32_t nq[4];
+  normalize_q16(state, mid, inv_half, 4, nq);
+  for (int32_t i = 0; i < 4; ++i) mismatches += nq[i] != sat32(rhaz64((int64_t{state[i]} - mid[i]) * inv_half[i], 16));
+  DPGA_CHECK_EQ(nq[3], 2147483647);  // extreme proprioception saturates
+  // DDIM step and actions.
+  static int16_t x[16 * 7], eps[16 * 7], xn[16 * 7];
+  static int32_t act[16 * 7];
+  gaussian_fill_q12(x, 16 * 7, 7, 9);
+  gaussian_fill_q12(eps, 16 * 7, 8, 9);
+  const int64_t A = int64_t{3} << 33, B = int64_t{5} << 32, C = int64_t{1} << 31, D = int64_t{3} << 30;
+  ddim_step_s16(x, eps, 16 * 7, A, B, C, D, xn);
+  for (int32_t i = 0; i < 16 * 7; ++i) {
+    int64_t x0 = rhaz64(A * x[i] - B * eps[i], 32);
+    x0 = x0 < -4096 ? -4096 : (x0 > 4096 ? 4096 : x0);
+    mismatches += xn[i] != sat16(rhaz64(C * x0 + D * eps[i], 32));
+  }
+  const int32_t amid[7] = {0, 1, -2, 3, 100000, -100000, 7}, ahalf[7] = {65536, 32768, 1, 99999, 5, -65536, 2 << 20};
+  actions_q16(xn, 16, 7, amid, ahalf, act);
+  for (int32_t t = 0; t < 16; ++t)
+    for (int32_t i = 0; i < 7; ++i)
+      mismatches += act[t * 7 + i] != sat32(int64_t{amid[i]} + rhaz64(int64_t{xn[t * 7 + i]} * ahalf[i], 12));
+  DPGA_CHECK_EQ(mismatches, 0);
+  hash_bytes(y, sizeof y);
+  hash_bytes(cat, sizeof cat);
+  hash_bytes(kp, sizeof kp);
+  hash_bytes(xn, sizeof xn);
+  hash_bytes(act, sizeof act);
+}
+
+constexpr uint32_t kKernelsHash = 0x220e29b4u;  // x86-64
 
 }  // namespace
 
@@ -370,6 +470,7 @@ int main(int argc, char** argv) {
   test_elementwise();
   test_pool_lut_softmax();
   test_norms();
+  test_graph_ops();
 #if defined(__linux__)
   if (argc > 1 && argv[1][0] == '-') {
     harness::print("kernels ");

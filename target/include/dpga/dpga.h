@@ -246,6 +246,52 @@ void group_norm_s8(const int8_t* in, int32_t len, int32_t channels, const NormPa
 void group_norm_s8_s16(const int8_t* in, int32_t len, int32_t channels, const NormParams& p, const Requant& rq,
                        int16_t* out);
 
+// ----- Operations of the DP-GA graph defined in docs/quantization.md section 2 ("Operations
+// beyond docs/fixed-point.md"); implemented exactly as written there.
+
+// Attention output: O[m][h D + n] = sat8(sat32(requantize(sum_k P[m][k] (V[k][h D + n] - zp_v),
+// mult, shift) + out_zp)), P int16 Q15 [lq][lk], V int8 [lk][e]; only columns [h D, h D + D)
+// of O ([lq][e]) are written. Requires lk <= 256.
+void pv_s16_s8(const int16_t* p, const int8_t* v, int32_t v_zero_point, int32_t lq, int32_t lk, int32_t e,
+               int32_t head, int32_t head_dim, int32_t multiplier, int32_t shift, int32_t out_zero_point, int8_t* out);
+
+// FiLM: y[t][c] = sat8(sat32(requantize(sat32(Sc[c] (h[t][c] - h_zp) + Bc[c]), mult, shift) + out_zp)),
+// products in int64. h, y: [len][channels].
+void film_s8(const int8_t* h, int32_t h_zero_point, int32_t len, int32_t channels, const int16_t* scale,
+             const int32_t* bias, int32_t multiplier, int32_t shift, int32_t out_zero_point, int8_t* out);
+
+// Requantizing concatenation along channels: out [len][ca + cb] from a [len][ca], b [len][cb]:
+// out = sat8(sat32(requantize(x - zp_x, m_x, s_x) + zp_out)).
+void concat_s8(const int8_t* a, int32_t zp_a, int32_t m_a, int32_t s_a, int32_t ca, const int8_t* b, int32_t zp_b,
+               int32_t m_b, int32_t s_b, int32_t cb, int32_t len, int32_t out_zero_point, int8_t* out);
+
+// Keypoint head: p[j] = requantize(bias[j] + sum_e (f[e] - in_zp) w[j][e], M[j], S[j]) (int32,
+// no zero point, no clamp). w [outputs][e].
+void head_q16(const int8_t* f, int32_t in_zero_point, int32_t e, const int8_t* weights, const int32_t* bias,
+              const int32_t* multiplier, const int32_t* shift, int32_t outputs, int32_t* out);
+
+// Override merge: z[i] = sat8(sat32(rdbp64(sum_j Ap[i][j] (int64(p[j]) - b[j]), 30)) + zp_f),
+// Ap int32 [e][j_count]; the int64 sum saturates (reachable only with out-of-range inputs).
+void override_s8(const int32_t* p, const int32_t* pinv, const int32_t* b, int32_t j_count, int32_t e,
+                 int32_t zero_point, int8_t* out);
+
+// q[i] = sat8(sat32(requantize(v[i], M, s) + zp)) (state / coordinates into int8).
+void convert_q16_s8(const int32_t* v, int32_t count, int32_t multiplier, int32_t shift, int32_t zero_point,
+                    int8_t* out);
+
+// n[i] = sat32(rdbp64((int64(s[i]) - mid[i]) * inv_half[i], 16)) (normalise to [-1, 1] in Q16).
+void normalize_q16(const int32_t* s, const int32_t* mid, const int32_t* inv_half, int32_t count, int32_t* out);
+
+// One DDIM step (eta 0, clip) on the Q12 sample, in place allowed (x == out):
+// x0 = clamp(rdbp64(A x - B eps, 32), -4096, 4096), out = sat16(rdbp64(C x0 + D eps, 32)),
+// coefficients int64 Q32 with |c| < 2^46 (model-format.md section 3.5).
+void ddim_step_s16(const int16_t* x, const int16_t* eps, int32_t count, int64_t a, int64_t b, int64_t c, int64_t d,
+                   int16_t* out);
+
+// Actions from the final sample: a[t][i] = sat32(amid[i] + rdbp64(x[t][i] * ahalf[i], 12)), Q16.
+void actions_q16(const int16_t* x, int32_t steps, int32_t dims, const int32_t* amid, const int32_t* ahalf,
+                 int32_t* out);
+
 }  // namespace kernels
 
 }  // namespace dpga

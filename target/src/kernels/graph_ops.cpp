@@ -1,0 +1,107 @@
+// The DP-GA graph's own integer operations (attention P x V, FiLM, concatenation, keypoint head,
+// override merge, conversions, DDIM step, actions), exactly as docs/quantization.md section 2 and
+// docs/model-format.md section 3.5 define them.
+#include "dpga/dpga.h"
+#include "dpga_shared/fixed_point.h"
+
+namespace dpga {
+namespace kernels {
+namespace {
+
+inline int8_t out8(int32_t requantized, int32_t zp) {
+  return fx::saturate_to_int8(fx::saturate_to_int32(static_cast<int64_t>(requantized) + zp));
+}
+
+// a + b on int64, saturating instead of overflowing.
+inline int64_t add_sat64(int64_t a, int64_t b) {
+  const int64_t kMax = 0x7FFFFFFFFFFFFFFFll, kMin = -kMax - 1;
+  if (b > 0 && a > kMax - b) return kMax;
+  if (b < 0 && a < kMin - b) return kMin;
+  return a + b;
+}
+
+}  // namespace
+
+void pv_s16_s8(const int16_t* p, const int8_t* v, int32_t v_zero_point, int32_t lq, int32_t lk, int32_t e,
+               int32_t head, int32_t head_dim, int32_t multiplier, int32_t shift, int32_t out_zero_point, int8_t* out) {
+  const int32_t c0 = head * head_dim;
+  for (int32_t m = 0; m < lq; ++m)
+    for (int32_t n = 0; n < head_dim; ++n) {
+      int32_t acc = 0;  // lk <= 256: 256 * 32767 * 255 < 2^31
+      for (int32_t k = 0; k < lk; ++k) acc += p[m * lk + k] * (v[k * e + c0 + n] - v_zero_point);
+      out[m * e + c0 + n] = out8(fx::requantize(acc, multiplier, shift), out_zero_point);
+    }
+}
+
+void film_s8(const int8_t* h, int32_t h_zero_point, int32_t len, int32_t channels, const int16_t* scale,
+             const int32_t* bias, int32_t multiplier, int32_t shift, int32_t out_zero_point, int8_t* out) {
+  for (int32_t t = 0; t < len; ++t)
+    for (int32_t c = 0; c < channels; ++c) {
+      const int64_t pre = static_cast<int64_t>(scale[c]) * (h[t * channels + c] - h_zero_point) + bias[c];
+      out[t * channels + c] = out8(fx::requantize(fx::saturate_to_int32(pre), multiplier, shift), out_zero_point);
+    }
+}
+
+void concat_s8(const int8_t* a, int32_t zp_a, int32_t m_a, int32_t s_a, int32_t ca, const int8_t* b, int32_t zp_b,
+               int32_t m_b, int32_t s_b, int32_t cb, int32_t len, int32_t out_zero_point, int8_t* out) {
+  const int32_t c_out = ca + cb;
+  for (int32_t t = 0; t < len; ++t) {
+    for (int32_t c = 0; c < ca; ++c)
+      out[t * c_out + c] = out8(fx::requantize(a[t * ca + c] - zp_a, m_a, s_a), out_zero_point);
+    for (int32_t c = 0; c < cb; ++c)
+      out[t * c_out + ca + c] = out8(fx::requantize(b[t * cb + c] - zp_b, m_b, s_b), out_zero_point);
+  }
+}
+
+void head_q16(const int8_t* f, int32_t in_zero_point, int32_t e, const int8_t* weights, const int32_t* bias,
+              const int32_t* multiplier, const int32_t* shift, int32_t outputs, int32_t* out) {
+  for (int32_t j = 0; j < outputs; ++j) {
+    int32_t acc = bias[j];
+    for (int32_t i = 0; i < e; ++i) acc += (f[i] - in_zero_point) * weights[j * e + i];
+    out[j] = fx::requantize(acc, multiplier[j], shift[j]);
+  }
+}
+
+void override_s8(const int32_t* p, const int32_t* pinv, const int32_t* b, int32_t j_count, int32_t e,
+                 int32_t zero_point, int8_t* out) {
+  for (int32_t i = 0; i < e; ++i) {
+    int64_t sum = 0;
+    for (int32_t j = 0; j < j_count; ++j)  // |Ap| < 2^31, |p - b| < 2^32: each product fits int64
+      sum = add_sat64(sum, static_cast<int64_t>(pinv[i * j_count + j]) * (static_cast<int64_t>(p[j]) - b[j]));
+    const int32_t z = fx::saturate_to_int32(fx::rounding_divide_by_pot64(sum, 30));
+    out[i] = fx::saturate_to_int8(fx::saturate_to_int32(static_cast<int64_t>(z) + zero_point));
+  }
+}
+
+void convert_q16_s8(const int32_t* v, int32_t count, int32_t multiplier, int32_t shift, int32_t zero_point,
+                    int8_t* out) {
+  for (int32_t i = 0; i < count; ++i) out[i] = out8(fx::requantize(v[i], multiplier, shift), zero_point);
+}
+
+void normalize_q16(const int32_t* s, const int32_t* mid, const int32_t* inv_half, int32_t count, int32_t* out) {
+  for (int32_t i = 0; i < count; ++i)
+    out[i] = fx::saturate_to_int32(
+        fx::rounding_divide_by_pot64((static_cast<int64_t>(s[i]) - mid[i]) * inv_half[i], 16));
+}
+
+void ddim_step_s16(const int16_t* x, const int16_t* eps, int32_t count, int64_t a, int64_t b, int64_t c, int64_t d,
+                   int16_t* out) {
+  for (int32_t i = 0; i < count; ++i) {
+    int64_t x0 = fx::rounding_divide_by_pot64(a * x[i] - b * eps[i], 32);
+    x0 = x0 < -4096 ? -4096 : (x0 > 4096 ? 4096 : x0);  // clip_sample to [-1, 1] in Q12
+    const int64_t next = fx::rounding_divide_by_pot64(c * x0 + d * eps[i], 32);
+    out[i] = fx::saturate_to_int16(fx::saturate_to_int32(next));
+  }
+}
+
+void actions_q16(const int16_t* x, int32_t steps, int32_t dims, const int32_t* amid, const int32_t* ahalf,
+                 int32_t* out) {
+  for (int32_t t = 0; t < steps; ++t)
+    for (int32_t i = 0; i < dims; ++i)
+      out[t * dims + i] = fx::saturate_to_int32(
+          static_cast<int64_t>(amid[i]) +
+          fx::rounding_divide_by_pot64(static_cast<int64_t>(x[t * dims + i]) * ahalf[i], 12));
+}
+
+}  // namespace kernels
+}  // namespace dpga
