@@ -100,7 +100,7 @@ void DpNet<T>::encode_frame(const float* images, FrameEncoding& out) {
   for (int c = 0; c < C_; ++c) {
     for (size_t i = 0; i < img_n; ++i) {
       const float v = images[c * img_n + i];
-      require(std::isfinite(v), "encode_frame: image holds a non-finite value");
+      if (!std::isfinite(v)) throw Error("encode_frame: image holds a non-finite value");
       img1_[i] = v;
     }
     enc_[c].forward(img1_, g1_);

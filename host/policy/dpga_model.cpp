@@ -1,5 +1,7 @@
 #include "policy/dpga_model.h"
 
+#include <cmath>
+
 #include "util/error.h"
 
 namespace dpga::policy {
@@ -186,7 +188,7 @@ void DpgaNet<T>::encode_frame(const float* images, FrameEncoding& out) {
   for (int c = 0; c < C_; ++c) {
     for (size_t i = 0; i < img_n; ++i) {
       const float v = images[c * img_n + i];
-      require(std::isfinite(v), "encode_frame: image holds a non-finite value");
+      if (!std::isfinite(v)) throw Error("encode_frame: image holds a non-finite value");
       img1_[i] = v;
     }
     enc_[c].forward(img1_, f1_, p1_);
@@ -216,7 +218,7 @@ void DpgaNet<T>::condition(const FrameEncoding* frames, const float* state, cons
         pov_.resize({K_, 2});
         for (int i = 0; i < 2 * K_; ++i) {
           const float v = ov->keypoints[static_cast<size_t>(c) * K_ * 2 + i];
-          require(std::isfinite(v), "condition: override keypoint is not finite");
+          if (!std::isfinite(v)) throw Error("condition: override keypoint is not finite");
           pov_[i] = v;
         }
         inv1_.forward(enc_[c].head.weight, enc_[c].head.bias, pov_, zov_);

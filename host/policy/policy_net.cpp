@@ -18,8 +18,8 @@ void check_size(size_t got, size_t want, const char* what) {
 }
 void check_finite(const std::vector<float>& v, const char* what) {
   for (size_t i = 0; i < v.size(); ++i)
-    require(std::isfinite(v[i]), std::string("batch: '") + what + "' holds a non-finite value at index " +
-                                     std::to_string(i));
+    if (!std::isfinite(v[i]))  // (no require(): its message would be built for every element)
+      throw Error(std::string("batch: '") + what + "' holds a non-finite value at index " + std::to_string(i));
 }
 }  // namespace
 
