@@ -44,6 +44,7 @@ TEST(TrackerEpisodes, AgreesWithOpenCVOnRecordedEpisodes) {
   ASSERT_FALSE(episodes.empty());
   std::vector<double> dis, err_fx, err_cv;
   int lost_fx = 0, lost_cv = 0, total = 0;
+  int lost_by_status[4] = {0, 0, 0, 0};  // first loss of a track, by TrackStatus
   for (const auto& ep : episodes) {
     const auto& cam = ep.cameras[0];
     const int w = cam.width, h = cam.height, K = ep.num_keypoints();
@@ -79,6 +80,7 @@ TEST(TrackerEpisodes, AgreesWithOpenCVOnRecordedEpisodes) {
         const double tx = truth(t, 2 * k), ty = truth(t, 2 * k + 1);
         if (!(tx > 8 && tx < w - 8 && ty > 8 && ty < h - 8)) continue;
         ++total;
+        if (alive_fx[k] && st[k] != dpga::kTrackOk && st[k] < 4) ++lost_by_status[st[k]];
         alive_fx[k] = alive_fx[k] && st[k] == dpga::kTrackOk;
         alive_cv[k] = alive_cv[k] && cs[k] != 0;
         lost_fx += !alive_fx[k];
@@ -93,8 +95,10 @@ TEST(TrackerEpisodes, AgreesWithOpenCVOnRecordedEpisodes) {
   }
   ASSERT_FALSE(dis.empty());
   std::printf("recorded episodes: %zu comparisons, median disagreement %.4f px, median error fixed %.4f px, "
-              "OpenCV %.4f px; lost fixed %d, OpenCV %d of %d\n",
-              dis.size(), median(dis), median(err_fx), median(err_cv), lost_fx, lost_cv, total);
+              "OpenCV %.4f px; lost fixed %d, OpenCV %d of %d (tracks lost: out of image %d, low texture %d, "
+              "high error %d)\n",
+              dis.size(), median(dis), median(err_fx), median(err_cv), lost_fx, lost_cv, total, lost_by_status[1],
+              lost_by_status[2], lost_by_status[3]);
   EXPECT_LE(median(dis), 0.25);
   EXPECT_LE(median(err_fx), median(err_cv) + 0.2);
 }
