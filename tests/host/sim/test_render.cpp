@@ -226,6 +226,46 @@ TEST(Render, TextureMapsOntoTheTopFace) {
   }
 }
 
+// Seen obliquely, a texel block lands where its world position projects: texture coordinates
+// are interpolated perspective-correctly across the table's two big triangles.
+TEST(Render, TextureIsPerspectiveCorrectOnAnObliqueTable) {
+  Texture tex;
+  tex.width = tex.height = 64;
+  tex.rgb.assign(64 * 64 * 3, 200);
+  for (int r = 10; r < 14; ++r)
+    for (int c = 40; c < 44; ++c) {
+      uint8_t* t = &tex.rgb[(r * 64 + c) * 3];
+      t[0] = 255;
+      t[1] = t[2] = 0;
+    }
+  // Columns 40..43 span x in [-0.5 + 40/64, -0.5 + 44/64]; rows 10..13 span y from 0.5 - 10/64 down.
+  const Eigen::Vector3d block_centre(-0.5 + 42.0 / 64, 0.5 - 12.0 / 64, 0);
+  for (const Eigen::Vector3d& eye : {Eigen::Vector3d(1.0, -0.6, 0.5), Eigen::Vector3d(-0.4, 1.1, 0.35)}) {
+    Camera cam = Camera::look_at("c", 128, 96, 60, eye, {0, 0, 0});
+    Scene s;
+    s.shadows = false;
+    Shape table = make(Shape::Kind::Box, {0, 0, -0.02}, {0.5, 0.5, 0.02});
+    table.texture = &tex;
+    s.shapes.push_back(table);
+    Renderer r(cam);
+    std::vector<uint8_t> rgb;
+    r.render(s, rgb);
+    double sx = 0, sy = 0, sw = 0;
+    for (int y = 0; y < 96; ++y)
+      for (int x = 0; x < 128; ++x) {
+        const double redness = std::max(0, rgb[(y * 128 + x) * 3] - rgb[(y * 128 + x) * 3 + 1]);
+        sx += redness * x;
+        sy += redness * y;
+        sw += redness;
+      }
+    ASSERT_GT(sw, 0);
+    Eigen::Vector2d uv;
+    ASSERT_TRUE(cam.project(block_centre, uv));
+    EXPECT_NEAR(sx / sw, uv.x(), 0.3) << eye.transpose();
+    EXPECT_NEAR(sy / sw, uv.y(), 0.3) << eye.transpose();
+  }
+}
+
 TEST(Render, DropShadowDarkensTheTableWhereTheLightIsBlocked) {
   const Texture tex = make_table_texture(false, 0, 64, 64);
   Camera cam = Camera::look_at("c", 96, 72, 50, {0.8, 0, 0.8}, {0, 0, 0});
