@@ -2,6 +2,7 @@
 #include "policy/model.h"
 
 #include "policy/policy_net.h"
+#include "util/error.h"
 
 namespace dpga::policy {
 namespace {
@@ -29,11 +30,19 @@ class NetModel final : public Model {
     net_->predict_eps(x, t, cond, eps);
   }
 
+  PolicyNet<float>& net() { return *net_; }
+
  private:
   std::unique_ptr<PolicyNet<float>> net_;
 };
 
 }  // namespace
+
+PolicyNet<float>& policy_net_of(Model& model) {
+  auto* m = dynamic_cast<NetModel*>(&model);
+  require(m != nullptr, "policy_net_of: the model was not made by Model::create");
+  return m->net();
+}
 
 std::unique_ptr<Model> Model::create(const PolicyConfig& cfg, Variant variant, uint64_t init_seed) {
   return std::make_unique<NetModel>(make_policy_net<float>(cfg, variant, init_seed));

@@ -99,7 +99,8 @@ void DiffusionHead<T>::predict_eps(const float* x, int t, const float* cond, flo
   for (int i = 0; i < ta_ * da_; ++i) x1_[i] = x[i];
   c1_.resize({1, dg_});
   for (int i = 0; i < dg_; ++i) c1_[i] = cond[i];
-  unet.forward(x1_, {static_cast<double>(t)}, c1_, e1_);
+  t1_.assign(1, static_cast<double>(t));
+  unet.forward(x1_, t1_, c1_, e1_);
   for (int i = 0; i < ta_ * da_; ++i) eps[i] = static_cast<float>(e1_[i]);
 }
 

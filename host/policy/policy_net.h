@@ -48,6 +48,11 @@ class PolicyNet {
 template <typename T>
 std::unique_ptr<PolicyNet<T>> make_policy_net(const PolicyConfig& cfg, Variant variant, uint64_t init_seed);
 
+// The network behind a Model made by Model::create (for the exporter / quantizer, which need the
+// layers: dynamic_cast the result to DpgaNet<float> or DpNet<float>). Throws dpga::Error for a
+// Model from elsewhere.
+PolicyNet<float>& policy_net_of(Model& model);
+
 // The denoiser and its loss, shared by every variant:
 //   x_t = sqrt(ab_t) a + sqrt(1 - ab_t) eps;  eps_hat = unet(x_t, t, cond);  L_diff = mean (eps_hat - eps)^2
 template <typename T>
@@ -66,7 +71,7 @@ class DiffusionHead {
  private:
   diffusion::NoiseSchedule sched_;
   int ta_ = 0, da_ = 0, dg_ = 0;
-  std::vector<double> t_;
+  std::vector<double> t_, t1_;
   nn::Tensor<T> xt_, eps_hat_, deps_, x1_, c1_, e1_;
   std::vector<float> noise_;
 };

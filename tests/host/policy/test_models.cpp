@@ -187,6 +187,8 @@ TEST_F(Models, EveryVariantTrainsThroughModelInterface) {
   for (Variant v : kAllVariants) {
     auto m = Model::create(cfg, v, 1);
     EXPECT_EQ(m->variant(), v);
+    EXPECT_EQ(&policy_net_of(*m).params(), &m->params());
+    EXPECT_EQ(dynamic_cast<DpgaNet<float>*>(&policy_net_of(*m)) != nullptr, variant_uses_keypoints(v));
     const Batch batch = random_batch(cfg, 3, 5);
     StepNoise noise = random_noise(cfg, 3, 6);
     if (!variant_uses_keypoints(v)) noise.route_override.clear();
