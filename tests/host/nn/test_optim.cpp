@@ -50,7 +50,9 @@ TEST(AdamW, TwoStepsMatchTorchFormula) {
     EXPECT_NEAR(p.w.value[0], w, 1e-14) << "step " << t;
     EXPECT_NEAR(p.b.value[0], b, 1e-14) << "step " << t;
     // Adam's first step moves a parameter by ~lr against its gradient's sign.
-    if (t == 1) EXPECT_NEAR(p.w.value[0], 0.999 - 0.1, 1e-6);
+    if (t == 1) {
+      EXPECT_NEAR(p.w.value[0], 0.999 - 0.1, 1e-6);
+    }
   }
   EXPECT_EQ(p.buf.value[0], 3.0);
   EXPECT_EQ(opt.t, 2);
