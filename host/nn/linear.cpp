@@ -48,12 +48,17 @@ void Linear<T>::backward(const Tensor<T>& dy, Tensor<T>* dx) {
   const int R = static_cast<int>(x.size() / in_);
   require(dy.size() == static_cast<size_t>(R) * out_ && dy.dim(-1) == out_, "Linear: dy shape " + shape_str(dy.shape));
   gemm_rows<T>(true, false, out_, in_, R, dy.ptr(), out_, x.ptr(), in_, weight.grad.ptr(), in_, true);
-  if (has_bias_)
-    for (int o = 0; o < out_; ++o) {
-      T s = 0;
-      for (int r = 0; r < R; ++r) s += dy[static_cast<size_t>(r) * out_ + o];
-      bias.grad[o] += s;
+  if (has_bias_) {
+    // row by row (contiguous, vectorised over o); rows summed in order
+    acc_.assign(out_, T(0));
+    T* acc = acc_.data();
+    for (int r = 0; r < R; ++r) {
+      const T* g = dy.ptr() + static_cast<size_t>(r) * out_;
+#pragma omp simd
+      for (int o = 0; o < out_; ++o) acc[o] += g[o];
     }
+    for (int o = 0; o < out_; ++o) bias.grad[o] += acc[o];
+  }
   if (dx) {
     dx->resize(x.shape);
     gemm_rows<T>(false, false, R, in_, out_, dy.ptr(), out_, weight.value.ptr(), in_, dx->ptr(), in_, false);

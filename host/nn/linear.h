@@ -3,6 +3,8 @@
 // Shapes:   x [..., in] -> y [..., out];  weight [out, in], bias [out] (optional)
 // Cache:    pointer to x.
 // Backward: dx assigned (skipped when dx == nullptr); weight.grad, bias.grad accumulated.
+#include <vector>
+
 #include "nn/layer.h"
 #include "nn/rng.h"
 
@@ -27,6 +29,7 @@ class Linear {
   int in_ = 0, out_ = 0;
   bool has_bias_ = true;
   const Tensor<T>* x_ = nullptr;
+  std::vector<T> acc_;
 };
 
 }  // namespace dpga::nn
