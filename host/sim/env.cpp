@@ -17,10 +17,11 @@ constexpr int kTableTexels = 256;
 Camera make_camera(const std::string& name, int width, int height) {
   require(width >= 16 && width <= 4096 && height >= 16 && height <= 4096,
           "camera size " + std::to_string(width) + "x" + std::to_string(height) + " outside 16..4096");
-  const Eigen::Vector3d look(0.42, 0.0, 0.03);
-  if (name == "front") return Camera::look_at(name, width, height, 45.0, Eigen::Vector3d(1.02, 0.0, 0.62), look);
-  if (name == "left") return Camera::look_at(name, width, height, 45.0, Eigen::Vector3d(0.72, 0.62, 0.55), look);
-  if (name == "right") return Camera::look_at(name, width, height, 45.0, Eigen::Vector3d(0.72, -0.62, 0.55), look);
+  // Framed so that every task's objects (x 0.21..0.73, y -0.35..0.36 on the table) are in view.
+  const Eigen::Vector3d look(0.45, 0.0, 0.0);
+  if (name == "front") return Camera::look_at(name, width, height, 40.0, Eigen::Vector3d(1.00, 0.0, 0.62), look);
+  if (name == "left") return Camera::look_at(name, width, height, 45.0, Eigen::Vector3d(0.80, 0.62, 0.55), look);
+  if (name == "right") return Camera::look_at(name, width, height, 45.0, Eigen::Vector3d(0.80, -0.62, 0.55), look);
   throw Error("unknown camera '" + name + "' (expected front, left or right)");
 }
 

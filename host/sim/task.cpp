@@ -10,7 +10,7 @@ const std::vector<std::string>& task_names() {
 }
 
 const TaskSpec& task_spec(const std::string& name) {
-  static const TaskSpec specs[] = {{"ring", 0.52, 15.0}, {"cable", 0.50, 16.0}, {"particle", 0.54, 18.0}};
+  static const TaskSpec specs[] = {{"ring", 0.52, 15.0}, {"cable", 0.50, 16.0}, {"particle", 0.56, 18.0}};
   for (const TaskSpec& s : specs)
     if (s.name == name) return s;
   throw Error("unknown task '" + name + "' (expected ring, cable or particle)");

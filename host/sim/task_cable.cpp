@@ -45,7 +45,7 @@ class CableTask : public Task {
     dJointSetBallAnchor(anchor, pts[0].x(), pts[0].y(), pts[0].z());
     GeomInfo stat;
     Eigen::Isometry3d block = Eigen::Isometry3d::Identity();
-    block.translation() = Eigen::Vector3d(pts[0].x(), pts[0].y() - 0.012, 0.012);
+    block.translation() = Eigen::Vector3d(pts[0].x(), pts[0].y() - 0.012 - kRadius - 0.002, 0.012);  // clear of the cable
     world.add_box(nullptr, block, Eigen::Vector3d(0.02, 0.012, 0.012), Eigen::Vector3f(0.3f, 0.3f, 0.32f), stat, true);
     for (int side : {-1, 1}) {
       Eigen::Isometry3d pole = Eigen::Isometry3d::Identity();

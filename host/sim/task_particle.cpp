@@ -9,31 +9,34 @@
 namespace dpga::sim {
 namespace {
 
-constexpr int kGrid = 5;                 // kGrid x kGrid particles
+constexpr int kRows = 5, kCols = 4;      // particles: rows along x, columns along y
 constexpr double kParticleRadius = 0.007;
 constexpr double kParticleMass = 0.002;
-constexpr double kBoxInnerHalf = 0.06;   // source and target boxes: inner half side [m]
+// Source box: a trough, long along x so the scoop can reach the floor behind the particles.
+const Eigen::Vector2d kSourceInnerHalf(0.10, 0.05);
+const Eigen::Vector2d kTargetInnerHalf(0.06, 0.06);
 constexpr double kWallHeight = 0.04;
 constexpr double kWall = 0.006;          // wall thickness
-const Eigen::Vector2d kTargetBox(0.30, 0.0);
+const Eigen::Vector2d kTargetBox(0.28, -0.28);
 // Scoop in the TCP frame (x forward = flange x, z = flange z, pointing down into the table).
 constexpr double kPlateLength = 0.09, kPlateHalfWidth = 0.036, kPlateThickness = 0.004;
 constexpr double kScoopWall = 0.022;     // side and back wall height above the plate
-constexpr double kSuccessFraction = 0.3;
+constexpr double kSuccessFraction = 0.5;  // half of the particles in the target box
 
-void add_box_walls(World& world, const Eigen::Vector2d& c, const Eigen::Vector3f& color) {
+void add_box_walls(World& world, const Eigen::Vector2d& c, const Eigen::Vector2d& inner_half,
+                   const Eigen::Vector3f& color) {
   GeomInfo stat;
   stat.mu = 0.4;
-  const double h = kWallHeight / 2, off = kBoxInnerHalf + kWall / 2;
+  const double h = kWallHeight / 2;
   for (int k = 0; k < 4; ++k) {
     Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
     Eigen::Vector3d half;
-    if (k < 2) {
-      T.translation() = Eigen::Vector3d(c.x() + (k == 0 ? off : -off), c.y(), h);
-      half = Eigen::Vector3d(kWall / 2, kBoxInnerHalf + kWall, h);
+    if (k < 2) {  // walls across x (front / back)
+      T.translation() = Eigen::Vector3d(c.x() + (k == 0 ? 1 : -1) * (inner_half.x() + kWall / 2), c.y(), h);
+      half = Eigen::Vector3d(kWall / 2, inner_half.y() + kWall, h);
     } else {
-      T.translation() = Eigen::Vector3d(c.x(), c.y() + (k == 2 ? off : -off), h);
-      half = Eigen::Vector3d(kBoxInnerHalf, kWall / 2, h);
+      T.translation() = Eigen::Vector3d(c.x(), c.y() + (k == 2 ? 1 : -1) * (inner_half.y() + kWall / 2), h);
+      half = Eigen::Vector3d(inner_half.x(), kWall / 2, h);
     }
     world.add_box(nullptr, T, half, color, stat);
   }
@@ -45,18 +48,19 @@ class ParticleTask : public Task {
 
   void build(World& world, Arm& arm, const Eigen::Vector2d& target, std::mt19937_64& rng) override {
     source_ = target;
-    add_box_walls(world, source_, Eigen::Vector3f(0.55f, 0.35f, 0.20f));
-    add_box_walls(world, kTargetBox, Eigen::Vector3f(0.30f, 0.30f, 0.60f));
+    add_box_walls(world, source_, kSourceInnerHalf, Eigen::Vector3f(0.55f, 0.35f, 0.20f));
+    add_box_walls(world, kTargetBox, kTargetInnerHalf, Eigen::Vector3f(0.30f, 0.30f, 0.60f));
     GeomInfo pinfo;
     pinfo.group = 3;
     pinfo.mu = 0.3;
     std::uniform_real_distribution<double> u(-0.002, 0.002);
-    const double spacing = 0.021;
-    for (int i = 0; i < kGrid; ++i) {
-      for (int j = 0; j < kGrid; ++j) {
+    // In the front half of the trough (camera side).
+    const double spacing = 0.019;
+    for (int i = 0; i < kRows; ++i) {
+      for (int j = 0; j < kCols; ++j) {
         Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-        T.translation() = Eigen::Vector3d(source_.x() + (i - 2) * spacing + u(rng),
-                                          source_.y() + (j - 2) * spacing + u(rng), kParticleRadius + 0.001);
+        T.translation() = Eigen::Vector3d(source_.x() + 0.012 + i * spacing + u(rng),
+                                          source_.y() + (j - 1.5) * spacing + u(rng), kParticleRadius + 0.001);
         dBodyID b = dBodyCreate(world.world());
         dMass m;
         dMassSetSphereTotal(&m, kParticleMass, kParticleRadius);
@@ -100,14 +104,14 @@ class ParticleTask : public Task {
   std::vector<KeypointSpec> keypoints() const override { return {{"scoop_tip", true}, {"box_edge", false}}; }
   std::vector<Eigen::Vector3d> keypoints_world() const override {
     return {tcp_now() * tcp_from_tip_,
-            Eigen::Vector3d(source_.x() + kBoxInnerHalf + kWall / 2, source_.y(), kWallHeight)};
+            Eigen::Vector3d(source_.x() + kSourceInnerHalf.x() + kWall / 2, source_.y(), kWallHeight)};
   }
 
   double progress() const override {
     int inside = 0;
     for (dBodyID b : particles_) {
       const Eigen::Vector3d p = to_eigen(dBodyGetPosition(b));
-      if (std::abs(p.x() - kTargetBox.x()) < kBoxInnerHalf && std::abs(p.y() - kTargetBox.y()) < kBoxInnerHalf &&
+      if (std::abs(p.x() - kTargetBox.x()) < kTargetInnerHalf.x() && std::abs(p.y() - kTargetBox.y()) < kTargetInnerHalf.y() &&
           p.z() < kWallHeight)
         ++inside;
     }
@@ -131,18 +135,18 @@ class ParticleTask : public Task {
       w.push_back(wp);
     };
     const double lane = source_.y() + st.noise();
-    const double x_back = source_.x() - kBoxInnerHalf + 0.004;  // plate's back end at the back wall
+    const double x_back = source_.x() - kSourceInnerHalf.x() + 0.010;  // plate's back end near the back wall
     const double floor_z = kPlateThickness + 0.0015;
-    add(Eigen::Vector3d(x_back, lane, 0.12), -0.15, 1.6, "above_box");
-    add(Eigen::Vector3d(x_back + 0.004, lane, floor_z + 0.004), -0.12, 1.2, "dip");
-    // Push forward along the floor until the tip reaches the front wall.
-    const double x_push = source_.x() + kBoxInnerHalf - (kPlateLength - 0.005) - 0.004 + st.noise();
-    add(Eigen::Vector3d(x_push, lane, floor_z), -0.05, 1.5, "scoop");
-    add(Eigen::Vector3d(x_push - 0.005, lane, floor_z + 0.01), 0.35, 0.8, "tilt_up");
-    add(Eigen::Vector3d(x_push - 0.01, lane, 0.14), 0.35, 1.2, "lift");
+    add(Eigen::Vector3d(x_back, lane, 0.12), 0.0, 1.6, "above_box");
+    add(Eigen::Vector3d(x_back, lane, floor_z + 0.002), -0.02, 1.2, "dip");
+    // Push forward along the floor under the particles until the tip reaches the front wall.
+    const double x_push = source_.x() + kSourceInnerHalf.x() - (kPlateLength - 0.005) - 0.006 + st.noise();
+    add(Eigen::Vector3d(x_push, lane, floor_z), -0.02, 1.6, "scoop");
+    add(Eigen::Vector3d(x_push - 0.004, lane, floor_z + 0.006), 0.30, 0.8, "tilt_up");
+    add(Eigen::Vector3d(x_push - 0.01, lane, 0.14), 0.30, 1.2, "lift");
     // Above the target box with the tip over its centre, then pour forward.
-    const Eigen::Vector3d pour(kTargetBox.x() - 0.05 + st.noise(), kTargetBox.y() + st.noise(), 0.12);
-    add(pour, 0.35, 1.8, "carry");
+    const Eigen::Vector3d pour(kTargetBox.x() - 0.04 + st.noise(), kTargetBox.y() + st.noise(), 0.12);
+    add(pour, 0.30, 2.0, "carry");
     add(pour, -1.2, 1.2, "pour");
     add(pour + Eigen::Vector3d(0, 0, 0.01), -1.4, 0.8, "shake");
     add(pour, 0.0, 1.0, "return");

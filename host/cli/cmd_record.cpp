@@ -1,0 +1,117 @@
+// `dpga record`: runs the scripted expert and writes the episodes to an HDF5 dataset
+// (docs/dataset.md), atomically: a killed run leaves no half-written file.
+//   dpga record --task ring --condition demo --episodes 30 --seed 0 --out ring.h5
+//               [--video DIR] [--width 128 --height 96] [--cameras front,left,right] [--json]
+// --condition demo is the training split: the first half of the episodes at demo position A
+// (world 0), the second half at B (world 1). Other conditions cycle through their 10 worlds.
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "cli/command.h"
+#include "data/dataset.h"
+#include "data/video.h"
+#include "sim/record.h"
+#include "util/error.h"
+#include "util/progress.h"
+
+namespace dpga::cli {
+namespace {
+namespace fs = std::filesystem;
+
+std::string task = "ring", condition = "demo", out, video_dir, cameras = "front";
+int episodes = 30, width = 128, height = 96, world = -1;
+uint64_t seed = 0;
+bool json_out = false;
+
+std::vector<std::string> split_commas(const std::string& s) {
+  std::vector<std::string> v;
+  std::stringstream ss(s);
+  std::string item;
+  while (std::getline(ss, item, ',')) v.push_back(item);
+  return v;
+}
+
+void run() {
+  sim::task_spec(task);
+  const sim::Condition cond = sim::parse_condition(condition);
+  require(episodes >= 1, "--episodes must be >= 1");
+  require(world < sim::num_worlds(cond), "--world must be < " + std::to_string(sim::num_worlds(cond)));
+  sim::EnvOptions env_opt;
+  env_opt.width = width;
+  env_opt.height = height;
+  env_opt.cameras = split_commas(cameras);
+  for (const std::string& c : env_opt.cameras) sim::make_camera(c, width, height);  // validates names and size
+  if (!video_dir.empty()) {
+    std::error_code ec;
+    fs::create_directories(video_dir, ec);
+    require(fs::is_directory(video_dir), "cannot create video directory '" + video_dir + "'");
+  }
+  data::DatasetWriter writer(out);
+  Progress bar("record " + task + "/" + condition, episodes, true);
+  int ok = 0;
+  double sim_s = 0;
+  int64_t frames = 0;
+  nlohmann::json per = nlohmann::json::array();
+  const auto t0 = std::chrono::steady_clock::now();
+  for (int e = 0; e < episodes; ++e) {
+    sim::EpisodeRequest req;
+    req.task = task;
+    req.condition = cond;
+    req.world_idx = world >= 0 ? world : sim::world_for_episode(cond, e, episodes);
+    req.seed = seed + static_cast<uint64_t>(e);
+    req.episode_index = e;
+    req.env = env_opt;
+    double s = 0;
+    data::Episode ep = sim::record_expert_episode(req, &s);
+    data::fill_projected_truth(ep);
+    sim_s += s;
+    frames += ep.num_steps();
+    ok += ep.success;
+    writer.append(ep);
+    if (!video_dir.empty())
+      for (size_t c = 0; c < ep.cameras.size(); ++c) {
+        char name[256];
+        std::snprintf(name, sizeof(name), "%s_%s_ep%03d_%s.mp4", task.c_str(), condition.c_str(), e,
+                      ep.cameras[c].name.c_str());
+        data::write_episode_video(ep, static_cast<int>(c), (fs::path(video_dir) / name).string());
+      }
+    per.push_back({{"episode", e}, {"world_idx", req.world_idx}, {"seed", req.seed}, {"success", ep.success},
+                   {"steps", ep.num_steps()}});
+    bar.update(e + 1, "success " + std::to_string(ok) + "/" + std::to_string(e + 1));
+  }
+  writer.commit();
+  bar.finish();
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double rate = static_cast<double>(ok) / episodes;
+  if (json_out) {
+    nlohmann::json j = {{"task", task}, {"condition", condition}, {"episodes", episodes}, {"successes", ok},
+                        {"success_rate", rate}, {"out", out}, {"frames", frames}, {"sim_seconds", sim_s},
+                        {"wall_seconds", wall}, {"per_episode", per}};
+    std::printf("%s\n", j.dump(2).c_str());
+  } else {
+    std::printf("%s %s: %d/%d successful (%.1f%%), %lld frames, wrote %s\n", task.c_str(), condition.c_str(), ok,
+                episodes, 100.0 * rate, static_cast<long long>(frames), out.c_str());
+  }
+}
+
+Command record_command("record", "run the scripted expert in ODE and write an HDF5 dataset", [](CLI::App& app) {
+  app.add_option("--task", task, "ring | cable | particle")->required();
+  app.add_option("--condition", condition, "demo (training split) | id | pos-ood | app-ood | pos-app-ood");
+  app.add_option("--episodes", episodes, "number of episodes (default 30)");
+  app.add_option("--seed", seed, "seed of episode 0 (episode e uses seed + e)");
+  app.add_option("--world", world, "fixed world_idx (default: the split described in --help)");
+  app.add_option("--out", out, "output .h5 file")->required();
+  app.add_option("--video", video_dir, "also write one video per episode and camera into DIR");
+  app.add_option("--width", width, "image width (default 128)");
+  app.add_option("--height", height, "image height (default 96)");
+  app.add_option("--cameras", cameras, "comma-separated: front,left,right (default front)");
+  add_json_flag(app, json_out);
+  app.callback(run);
+}, 20);
+
+}  // namespace
+}  // namespace dpga::cli

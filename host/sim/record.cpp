@@ -1,0 +1,59 @@
+#include "sim/record.h"
+
+#include <cstring>
+
+#include "sim/expert.h"
+
+namespace dpga::sim {
+
+int world_for_episode(Condition c, int episode, int num_episodes) {
+  if (c == Condition::Demo) return episode < (num_episodes + 1) / 2 ? 0 : 1;
+  return episode % num_worlds(c);
+}
+
+data::Episode record_expert_episode(const EpisodeRequest& req, double* sim_seconds) {
+  Env env(req.task, req.condition, req.world_idx, req.seed, req.env);
+  Observation obs = env.reset();
+  Expert expert(env, req.seed);
+  data::Episode ep;
+  ep.task = req.task;
+  ep.condition = condition_name(req.condition);
+  ep.world_idx = req.world_idx;
+  ep.seed = req.seed;
+  ep.episode_index = req.episode_index;
+  ep.control_dt = kControlDt;
+  ep.cameras = env.cameras();
+  for (const KeypointSpec& k : env.keypoints()) ep.keypoints.push_back({k.name, k.dynamic});
+  const int K = static_cast<int>(ep.keypoints.size());
+  const int C = static_cast<int>(ep.cameras.size());
+  std::vector<StateVector> pos, vel;
+  std::vector<Action> actions;
+  std::vector<std::vector<Eigen::Vector3d>> kps;
+  ep.rgb.assign(C, {});
+  while (!expert.finished() && !env.done()) {
+    const Action a = expert.act(env);
+    ep.time.push_back(obs.time);
+    pos.push_back(obs.state);
+    vel.push_back(obs.velocity);
+    kps.push_back(obs.keypoints_world);
+    actions.push_back(a);
+    for (int c = 0; c < C && !obs.rgb.empty(); ++c) ep.rgb[c].insert(ep.rgb[c].end(), obs.rgb[c].begin(), obs.rgb[c].end());
+    obs = env.step(a);
+  }
+  const int T = static_cast<int>(ep.time.size());
+  ep.joint_pos.resize(T, kStateDim);
+  ep.joint_vel.resize(T, kStateDim);
+  ep.actions.resize(T, kStateDim);
+  ep.keypoints_world.resize(T, 3 * K);
+  for (int t = 0; t < T; ++t) {
+    ep.joint_pos.row(t) = pos[t].transpose();
+    ep.joint_vel.row(t) = vel[t].transpose();
+    ep.actions.row(t) = actions[t].transpose();
+    for (int k = 0; k < K; ++k) ep.keypoints_world.block<1, 3>(t, 3 * k) = kps[t][k].transpose();
+  }
+  ep.success = env.success();
+  if (sim_seconds) *sim_seconds = env.time();
+  return ep;
+}
+
+}  // namespace dpga::sim

@@ -1,0 +1,30 @@
+#pragma once
+// One scripted-expert episode as a data::Episode (the contract with the dataset writer):
+// frame t holds the observation at time t*0.1 s and the action the expert issued on it; the
+// episode ends when the expert's plan is done or at the task's timeout.
+#include <cstdint>
+#include <string>
+
+#include "data/episode.h"
+#include "sim/env.h"
+
+namespace dpga::sim {
+
+struct EpisodeRequest {
+  std::string task;
+  Condition condition = Condition::Demo;
+  int world_idx = 0;
+  uint64_t seed = 0;      // expert variation, object placement and table patches
+  int episode_index = 0;
+  EnvOptions env;
+};
+
+// Runs the expert and returns the filled episode (keypoint truth projections are left to
+// data::fill_projected_truth). `sim_seconds` (optional) receives the simulated time.
+data::Episode record_expert_episode(const EpisodeRequest& req, double* sim_seconds = nullptr);
+
+// The demo split: episodes [0, n/2) at world 0 (position A), [n/2, n) at world 1 (position B);
+// other conditions cycle through their 10 worlds.
+int world_for_episode(Condition c, int episode, int num_episodes);
+
+}  // namespace dpga::sim
