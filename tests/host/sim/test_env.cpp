@@ -1,0 +1,150 @@
+// Env, conditions, expert and recording: determinism, keypoints in view, success checks that
+// can fail, bad input.
+#include <gtest/gtest.h>
+
+#include "sim/env.h"
+#include "sim/expert.h"
+#include "sim/record.h"
+#include "util/error.h"
+
+using namespace dpga::sim;
+
+TEST(Conditions, ParseAndRanges) {
+  EXPECT_EQ(parse_condition("pos-app-ood"), Condition::PosAppOod);
+  EXPECT_THROW(parse_condition("ood"), dpga::Error);
+  EXPECT_THROW(task_spec("rope"), dpga::Error);
+  EXPECT_THROW(target_position("ring", Condition::Id, 10), dpga::Error);
+  EXPECT_THROW(target_position("ring", Condition::Demo, 2), dpga::Error);
+}
+
+TEST(Conditions, IdInterpolatesAndPosOodLeavesTheDemoSegment) {
+  for (const std::string& task : task_names()) {
+    const Eigen::Vector2d a = target_position(task, Condition::Demo, 0), b = target_position(task, Condition::Demo, 1);
+    const Eigen::Vector2d axis = (b - a).normalized();
+    for (int w = 0; w < 10; ++w) {
+      const Eigen::Vector2d p = target_position(task, Condition::Id, w);
+      const double s = (p - a).dot(axis) / (b - a).norm();
+      EXPECT_GT(s, 0.0);
+      EXPECT_LT(s, 1.0);
+      EXPECT_NEAR(std::abs((p - a).x() * axis.y() - (p - a).y() * axis.x()), 0.0, 1e-12);
+      EXPECT_EQ(target_position(task, Condition::AppOod, w), p);
+      const Eigen::Vector2d q = target_position(task, Condition::PosOod, w);
+      const double sq = (q - a).dot(axis) / (b - a).norm();
+      const double off = std::abs((q - a).x() * axis.y() - (q - a).y() * axis.x());
+      EXPECT_TRUE(sq < -0.1 || sq > 1.1 || off > 0.05) << task << " world " << w;
+    }
+  }
+}
+
+TEST(Tool, PitchLiftsTheFlangeXEnd) {
+  EXPECT_GT(tool_rotation(0.0, 0.3).col(0).z(), 0.2);
+  EXPECT_NEAR(tool_rotation(0.7, 0.0).col(2).z(), -1.0, 1e-12);
+}
+
+TEST(Env, KeypointsAreInViewAtTheStart) {
+  EnvOptions opt;
+  opt.render = false;
+  opt.settle_s = 0.05;
+  for (const std::string& task : task_names()) {
+    for (Condition c : {Condition::Demo, Condition::Id, Condition::PosOod}) {
+      for (int w = 0; w < num_worlds(c); w += 3) {
+        Env env(task, c, w, 1, opt);
+        env.reset();
+        const Camera& cam = env.cameras()[0];
+        for (const Eigen::Vector3d& p : env.keypoints_world()) {
+          Eigen::Vector2d uv;
+          ASSERT_TRUE(cam.project(p, uv));
+          EXPECT_GT(uv.x(), 3);
+          EXPECT_GT(uv.y(), 3);
+          EXPECT_LT(uv.x(), cam.width - 4);
+          EXPECT_LT(uv.y(), cam.height - 4);
+        }
+      }
+    }
+  }
+}
+
+TEST(Env, DoingNothingIsNotASuccess) {
+  EnvOptions opt;
+  opt.render = false;
+  for (const std::string& task : task_names()) {
+    Env env(task, Condition::Id, 3, 2, opt);
+    Observation obs = env.reset();
+    Action hold = obs.state;
+    for (int k = 0; k < 10; ++k) obs = env.step(hold);
+    EXPECT_FALSE(env.success()) << task;
+    EXPECT_NEAR(env.time(), 1.0, 1e-9);
+  }
+}
+
+TEST(Env, RejectsNonFiniteActions) {
+  EnvOptions opt;
+  opt.render = false;
+  Env env("ring", Condition::Id, 0, 0, opt);
+  Observation obs = env.reset();
+  Action a = obs.state;
+  a[2] = std::nan("");
+  EXPECT_THROW(env.step(a), dpga::Error);
+}
+
+TEST(Expert, SucceedsOnADemoEpisodeOfEachTask) {
+  EnvOptions opt;
+  opt.render = false;
+  for (const std::string& task : task_names()) {
+    Env env(task, Condition::Demo, 1, 3, opt);
+    env.reset();
+    Expert expert(env, 3);
+    while (!expert.finished() && !env.done()) env.step(expert.act(env));
+    EXPECT_TRUE(env.success()) << task;
+    EXPECT_LT(env.time(), task_spec(task).timeout_s);
+  }
+}
+
+TEST(Record, SameRequestGivesIdenticalBytes) {
+  EpisodeRequest req;
+  req.task = "ring";
+  req.condition = Condition::AppOod;
+  req.world_idx = 4;
+  req.seed = 11;
+  req.env.width = 64;
+  req.env.height = 48;
+  const dpga::data::Episode a = record_expert_episode(req), b = record_expert_episode(req);
+  ASSERT_GT(a.num_steps(), 20);
+  EXPECT_EQ(a.num_steps(), b.num_steps());
+  EXPECT_TRUE(a.rgb == b.rgb);
+  EXPECT_EQ(a.rgb[0].size(), static_cast<size_t>(a.num_steps()) * 64 * 48 * 3);
+  EXPECT_TRUE(a.joint_pos == b.joint_pos);
+  EXPECT_TRUE(a.joint_vel == b.joint_vel);
+  EXPECT_TRUE(a.actions == b.actions);
+  EXPECT_TRUE(a.keypoints_world == b.keypoints_world);
+  EXPECT_EQ(a.success, b.success);
+  // A different seed changes the demonstration (human-like variation).
+  req.seed = 12;
+  const dpga::data::Episode c = record_expert_episode(req);
+  EXPECT_FALSE(c.num_steps() == a.num_steps() && c.actions == a.actions);
+}
+
+TEST(Record, ParticlesAreDeterministicToo) {
+  EnvOptions opt;
+  opt.width = 32;
+  opt.height = 24;
+  std::vector<uint8_t> last[2];
+  StateVector st[2];
+  for (int run = 0; run < 2; ++run) {
+    Env env("particle", Condition::PosAppOod, 7, 5, opt);
+    Observation obs = env.reset();
+    Expert expert(env, 5);
+    for (int k = 0; k < 40; ++k) obs = env.step(expert.act(env));
+    last[run] = obs.rgb[0];
+    st[run] = obs.state;
+  }
+  EXPECT_TRUE(last[0] == last[1]);
+  EXPECT_TRUE(st[0] == st[1]);
+}
+
+TEST(Record, DemoSplitIsHalfAndHalf) {
+  int a = 0;
+  for (int e = 0; e < 30; ++e) a += world_for_episode(Condition::Demo, e, 30) == 0;
+  EXPECT_EQ(a, 15);
+  EXPECT_EQ(world_for_episode(Condition::Id, 13, 30), 3);
+}
