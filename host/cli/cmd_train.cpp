@@ -72,7 +72,7 @@ void run_train() {
   }
   require(!train_eps.empty(), "no training episodes left after holding out " + std::to_string(held.size()) +
                                   " for validation (lower --val-episodes / --val-every)");
-  const bool kp = variant_uses_keypoints(variant);
+  const bool kp = variant_needs_annotation(variant);
   TrainingData train(train_eps, cfg, kp);
   std::unique_ptr<TrainingData> val;
   if (!val_eps.empty()) {

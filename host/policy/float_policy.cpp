@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "nn/rng.h"
+#include "policy/markers.h"
 #include "policy/trainer.h"
 #include "util/error.h"
 
@@ -68,10 +69,13 @@ std::vector<double> FloatPolicy::observe(const Observation& obs, const KeypointO
   for (int c = 0; c < C; ++c) {
     const uint8_t* src = obs.images[c];
     require(src != nullptr, "policy observation has a null image");
-    float* dst = &images_[c * img];
-    image_to_network(src, H, W, dst);  // the training input's normalisation (training_data.h)
+    image_to_network(src, H, W, &images_[c * img]);
   }
-  if (mark_images) mark_images(f.ovr, images_);
+  // mop-*: markers at the override keypoints, drawn on the network input as in training.
+  if (ovr && (variant() == Variant::kMopBox || variant() == Variant::kMopPoint))
+    for (int c = 0; c < C; ++c)
+      draw_markers_chw(&images_[c * img], W, H, &ovr->pixels[static_cast<size_t>(c) * K * 2], &ovr->mask[static_cast<size_t>(c) * K],
+                       K, marker_kind(variant()), default_marker_style(W));
   model_->encode_frame(images_.data(), f.enc);
   f.state.resize(cfg.state_dim);
   for (int i = 0; i < cfg.state_dim; ++i) {

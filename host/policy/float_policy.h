@@ -14,7 +14,6 @@
 // encoding, as in training; without an override no marker is drawn.
 #include <cstdint>
 #include <deque>
-#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -62,10 +61,6 @@ class FloatPolicy {
   const Normalizer& action_normalizer() const { return action_norm_; }
   const nlohmann::json& meta() const { return meta_; }
   Model& model() { return *model_; }
-
-  // Draws the markers of mop-* on one frame's images [C, 3, H, W] (float, [-1, 1]) at the
-  // override keypoints (unit coordinates); set by the constructor for mop-* variants.
-  std::function<void(const FrameOverride&, std::vector<float>&)> mark_images;
 
   // Forgets the observation history (start of a rollout).
   void reset();

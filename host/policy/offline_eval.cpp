@@ -48,6 +48,8 @@ OfflineEvalResult offline_eval(FloatPolicy& policy, const std::vector<const data
   }
   require(static_cast<int>(mean.size()) == Da, "checkpoint's mean action has the wrong size");
   const bool kp_variant = variant_uses_keypoints(policy.variant());
+  // mop-* sees markers at the annotated keypoints, as in training (the rollout uses tracked ones).
+  const bool mop = policy.variant() == Variant::kMopBox || policy.variant() == Variant::kMopPoint;
 
   int64_t total_frames = 0;
   for (const auto* ep : episodes) total_frames += ep->num_steps();
@@ -72,7 +74,7 @@ OfflineEvalResult offline_eval(FloatPolicy& policy, const std::vector<const data
               "offline evaluation: image size differs from the model's");
       cam.push_back(found);
     }
-    if (kp_variant)
+    if (kp_variant || mop)
       for (int c : cam)
         require(c < static_cast<int>(ep.camera_keypoints.size()) && ep.camera_keypoints[c].has_annotation(),
                 "offline evaluation: an episode has no keypoint annotation (run dpga annotate first)");
@@ -82,7 +84,20 @@ OfflineEvalResult offline_eval(FloatPolicy& policy, const std::vector<const data
       Observation obs;
       for (int c : cam) obs.images.push_back(ep.frame(c, t));
       obs.state.assign(ep.joint_pos.row(t).data(), ep.joint_pos.row(t).data() + cfg.state_dim);
-      const std::vector<double> kp = policy.observe(obs);
+      KeypointOverridePx marks;
+      if (mop) {
+        marks.pixels.assign(static_cast<size_t>(C) * K * 2, 0.0);
+        marks.mask.assign(static_cast<size_t>(C) * K, 0);
+        for (int ci = 0; ci < C; ++ci)
+          for (int k = 0; k < K; ++k) {
+            const auto& ck = ep.camera_keypoints[cam[ci]];
+            if (!ck.valid(t, k, K)) continue;
+            marks.pixels[(ci * K + k) * 2] = ck.annotated(t, 2 * k);
+            marks.pixels[(ci * K + k) * 2 + 1] = ck.annotated(t, 2 * k + 1);
+            marks.mask[ci * K + k] = 1;
+          }
+      }
+      const std::vector<double> kp = policy.observe(obs, mop ? &marks : nullptr);
       bar.update(++done);
       if (t % o.stride != 0) continue;
       if (kp_variant && !kp.empty())

@@ -5,6 +5,7 @@
 //   * action MSE of the float DDIM sampler's chunk vs the demonstrated chunk (the same windows
 //     and padding as training, normalised to [-1, 1]), against a constant baseline that
 //     predicts the training set's mean action for every step.
+// For mop-* the markers are drawn at the annotated keypoints (as in training).
 // Frames are fed in order through FloatPolicy::observe, so the observation history is the
 // rollout's (first frame padded after reset).
 #include <cmath>

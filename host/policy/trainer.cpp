@@ -11,6 +11,7 @@
 #include <numeric>
 
 #include "nn/rng.h"
+#include "policy/markers.h"
 #include "util/atomic_file.h"
 #include "util/error.h"
 #include "util/plot.h"
@@ -453,10 +454,17 @@ void Trainer::write_outputs(bool final) {
     write_loss_png(opt_.run_dir + "/loss.png", history_, cfg_.name + " / " + variant_name(model_.variant()));
 }
 
+bool variant_needs_annotation(Variant v) {
+  return variant_uses_keypoints(v) || v == Variant::kMopBox || v == Variant::kMopPoint;
+}
+
 void install_default_batch_hook(Trainer& trainer, Variant variant) {
   trainer.prepare_batch = nullptr;
-  if (variant == Variant::kMopBox || variant == Variant::kMopPoint)
-    throw Error("variant " + variant_name(variant) + ": marker drawing (policy/markers.h) is not available yet");
+  if (variant == Variant::kMopBox || variant == Variant::kMopPoint) {
+    const PolicyConfig cfg = trainer.config();
+    const MarkerKind kind = marker_kind(variant);
+    trainer.prepare_batch = [cfg, kind](Batch& b) { apply_markers(b, cfg, kind); };
+  }
 }
 
 void Trainer::run() {

@@ -130,6 +130,7 @@ class Trainer {
   LogRow step();
 
   int64_t steps_done() const { return step_; }
+  const PolicyConfig& config() const { return cfg_; }
   const std::vector<LogRow>& history() const { return history_; }
   Checkpoint make_checkpoint() const;
   void save(const std::string& path) const;
@@ -172,6 +173,9 @@ void check_checkpoint_matches(const nlohmann::json& meta, const PolicyConfig& cf
 // train.checkpoint_every).
 nlohmann::json comparable_config(const PolicyConfig& cfg);
 std::string hex64(uint64_t v);
+
+// Keypoint variants and mop-* (whose markers sit at the annotated keypoints) need annotated data.
+bool variant_needs_annotation(Variant v);
 
 // Sets trainer.prepare_batch for the variant: for mop-* draws the markers at the annotated
 // keypoints (policy/markers.h) on the batch images; nothing for the other variants.

@@ -1,0 +1,152 @@
+// `dpga train` / `dpga offline-eval` end to end through the real binary (DPGA_BIN, set by CMake):
+// SIGKILL + --resume reproduces an uninterrupted run (issue 3, acceptance 5) and bad input gives
+// one clear error line without losing what was written (acceptance 7).
+#include <gtest/gtest.h>
+
+#include <sys/wait.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "policy/checkpoint.h"
+#include "test_trainer_fixture.h"
+#include "util/atomic_file.h"
+
+using namespace dpga;
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Result {
+  int status = 0;  // raw wait status
+  std::string out, err;
+  int exit_code() const { return WIFEXITED(status) ? WEXITSTATUS(status) : -1; }
+  bool killed() const {  // SIGKILL, directly or as the shell's 128 + 9
+    return (WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL) || exit_code() == 128 + SIGKILL;
+  }
+};
+
+class TrainCli : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    const char* bin = std::getenv("DPGA_BIN");
+    ASSERT_NE(bin, nullptr) << "DPGA_BIN is not set (ctest sets it to the dpga binary)";
+    bin_ = bin;
+    dir_ = test::temp_dir("train_cli");
+    std::ofstream(dir_ + "/tiny.json") << test::tiny_config_json().dump(2);
+    test::write_tiny_dataset(dir_ + "/tiny.h5", 3, true);
+    test::write_tiny_dataset(dir_ + "/plain.h5", 2, false);
+  }
+  static void TearDownTestSuite() { fs::remove_all(dir_); }
+
+  Result run(const std::string& args) {
+    const std::string o = dir_ + "/stdout", e = dir_ + "/stderr";
+    Result r;
+    r.status = std::system((bin_ + " " + args + " > " + o + " 2> " + e).c_str());
+    r.out = test::read_text(o);
+    r.err = test::read_text(e);
+    return r;
+  }
+  // The common part of the training command lines.
+  std::string train(const std::string& out, const std::string& extra = "") {
+    return "train --config " + dir_ + "/tiny.json --data " + dir_ + "/tiny.h5 --out " + dir_ + "/" + out +
+           " --steps 10 --checkpoint-every 4 --val-every 3 --threads 2 --quiet " + extra;
+  }
+  // Expects a failure with exactly one line on stderr, mentioning `what`.
+  void expect_one_line_error(const Result& r, const std::string& what) {
+    EXPECT_EQ(r.exit_code(), 1) << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+    EXPECT_NE(r.err.find("error"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find(what), std::string::npos) << "expected '" << what << "' in: " << r.err;
+  }
+  std::vector<std::string> log_without_wall(const std::string& run) {
+    std::vector<std::string> rows;
+    std::stringstream ss(test::read_text(dir_ + "/" + run + "/log.csv"));
+    std::string line;
+    while (std::getline(ss, line)) rows.push_back(line.substr(0, line.rfind(',')));
+    return rows;
+  }
+
+  static std::string bin_, dir_;
+};
+std::string TrainCli::bin_, TrainCli::dir_;
+
+}  // namespace
+
+TEST_F(TrainCli, SigkillAndResumeEqualsUninterrupted) {
+  Result a = run(train("full", "--json"));
+  ASSERT_EQ(a.exit_code(), 0) << a.err;
+  const auto summary = nlohmann::json::parse(a.out);
+  EXPECT_EQ(summary.at("steps"), 10);
+  EXPECT_TRUE(fs::exists(dir_ + "/full/final.ckpt"));
+  EXPECT_TRUE(fs::exists(dir_ + "/full/loss.png"));
+  const auto full = log_without_wall("full");
+  ASSERT_EQ(full.size(), 11u);  // header + 10 rows
+  // Validation on the held-out episode (every 3rd: episode 2) at the checkpoints and the end.
+  EXPECT_NE(full[4].substr(full[4].size() - 3), ",,,");
+
+  // Killed with SIGKILL after step 6: last.ckpt is step 4, log.csv already has rows 5 and 6.
+  Result k = run(train("killed", "--kill-after 6"));
+  EXPECT_TRUE(k.killed()) << "status " << k.status << " " << k.err;
+  EXPECT_EQ(policy::load_checkpoint(dir_ + "/killed/last.ckpt").meta.at("step"), 4);
+  EXPECT_EQ(log_without_wall("killed").size(), 7u);
+  EXPECT_FALSE(fs::exists(dir_ + "/killed/final.ckpt"));
+
+  // Without --resume the run directory is not overwritten.
+  Result again = run(train("killed"));
+  expect_one_line_error(again, "--resume");
+  // Resume: same losses, same final weights, EMA and optimizer state.
+  Result r = run("train --config " + dir_ + "/tiny.json --data " + dir_ + "/tiny.h5 --out " + dir_ +
+                 "/killed --val-every 3 --threads 2 --quiet --resume");
+  ASSERT_EQ(r.exit_code(), 0) << r.err;
+  EXPECT_EQ(log_without_wall("killed"), full);
+  const auto ca = policy::load_checkpoint(dir_ + "/full/final.ckpt");
+  const auto cb = policy::load_checkpoint(dir_ + "/killed/final.ckpt");
+  ASSERT_EQ(ca.tensors.size(), cb.tensors.size());
+  for (size_t i = 0; i < ca.tensors.size(); ++i) EXPECT_EQ(ca.tensors[i].data, cb.tensors[i].data) << ca.tensors[i].name;
+
+  // Resuming with another config is refused and loses nothing.
+  auto cfg = test::tiny_config_json();
+  cfg["train"]["lr"] = 5e-4;
+  std::ofstream(dir_ + "/other.json") << cfg.dump(2);
+  const auto before = read_file_bytes(dir_ + "/killed/last.ckpt");
+  const auto log_before = test::read_text(dir_ + "/killed/log.csv");
+  Result o = run("train --config " + dir_ + "/other.json --data " + dir_ + "/tiny.h5 --out " + dir_ +
+                 "/killed --quiet --resume");
+  expect_one_line_error(o, "another config");
+  EXPECT_EQ(read_file_bytes(dir_ + "/killed/last.ckpt"), before);
+  EXPECT_EQ(test::read_text(dir_ + "/killed/log.csv"), log_before);
+  // ... and so is another variant.
+  Result v = run("train --config " + dir_ + "/tiny.json --variant coord --data " + dir_ + "/tiny.h5 --out " + dir_ +
+                 "/killed --quiet --resume");
+  expect_one_line_error(v, "variant");
+
+  // Offline evaluation of the result on the held-out episode.
+  Result e = run("offline-eval --ckpt " + dir_ + "/full/final.ckpt --data " + dir_ + "/tiny.h5 --stride 4 --json");
+  ASSERT_EQ(e.exit_code(), 0) << e.err;
+  const auto ej = nlohmann::json::parse(e.out);
+  EXPECT_EQ(ej.at("episode_ids"), std::vector<int>{2});
+  EXPECT_GT(ej.at("windows").get<int>(), 0);
+  EXPECT_TRUE(ej.at("kp_rmse_px").is_number());
+  EXPECT_GT(ej.at("baseline_mse").get<double>(), 0.0);
+}
+
+TEST_F(TrainCli, BadInputIsOneClearLine) {
+  expect_one_line_error(run(train("bad1", "--variant fancy")), "variant");
+  auto cfg = test::tiny_config_json();
+  cfg["train"]["learning_rate"] = 1e-3;
+  std::ofstream(dir_ + "/typo.json") << cfg.dump(2);
+  expect_one_line_error(run("train --config " + dir_ + "/typo.json --data " + dir_ + "/tiny.h5 --out " + dir_ + "/bad2"),
+                        "learning_rate");
+  expect_one_line_error(run("train --config " + dir_ + "/tiny.json --data " + dir_ + "/missing.h5 --out " + dir_ + "/bad3"),
+                        "missing.h5");
+  expect_one_line_error(run("train --config " + dir_ + "/tiny.json --data " + dir_ + "/plain.h5 --out " + dir_ +
+                            "/bad4 --val-every 0 --quiet"),
+                        "annotation");
+  expect_one_line_error(run(train("bad5", "--resume")), "nothing to resume");
+  expect_one_line_error(run("offline-eval --ckpt " + dir_ + "/none.ckpt --data " + dir_ + "/tiny.h5"), "none.ckpt");
+  // No run directory was left with a checkpoint by any of these.
+  for (const char* d : {"bad1", "bad2", "bad3", "bad4", "bad5"}) EXPECT_FALSE(fs::exists(dir_ + "/" + d + "/last.ckpt")) << d;
+}
