@@ -9,6 +9,7 @@ namespace dpga::nn {
 // ---- ReLU ---------------------------------------------------------------------------------
 template <typename T>
 void ReLU<T>::forward(const Tensor<T>& x, Tensor<T>& y) {
+  require(&x != &y, "ReLU: the output must not be the input (backward reads x)");
   x_ = &x;
   y.resize(x.shape);
   const long n = static_cast<long>(x.size());
@@ -37,6 +38,7 @@ inline T softplus(T x) {
 
 template <typename T>
 void Mish<T>::forward(const Tensor<T>& x, Tensor<T>& y) {
+  require(&x != &y, "Mish: the output must not be the input (backward reads x)");
   x_ = &x;
   y.resize(x.shape);
   const long n = static_cast<long>(x.size());

@@ -42,6 +42,7 @@ void MultiheadAttention<T>::forward(const Tensor<T>& q_in, const Tensor<T>& k_in
   require(q_in.dim(2) == E_ && k_in.dim(2) == E_ && v_in.same_shape(k_in) && q_in.dim(0) == k_in.dim(0),
           "MultiheadAttention: query " + shape_str(q_in.shape) + ", key " + shape_str(k_in.shape) + ", value " +
               shape_str(v_in.shape) + " do not fit embed_dim " + std::to_string(E_));
+  require(&y != &q_in && &y != &k_in && &y != &v_in, "MultiheadAttention: the output must not be an input");
   const int B = q_in.dim(0), Lq = q_in.dim(1), Lk = k_in.dim(1);
   q_proj.forward(q_in, Q_);
   k_proj.forward(k_in, K_);

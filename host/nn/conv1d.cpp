@@ -48,6 +48,7 @@ void Conv1d<T>::collect(ParamList<T>& list, const std::string& prefix) {
 template <typename T>
 void Conv1d<T>::forward(const Tensor<T>& x, Tensor<T>& y) {
   require_rank(x, 3, "Conv1d input");
+  require(&x != &y, "Conv1d: the output must not be the input");
   require(x.dim(1) == ci_, "Conv1d: input has " + std::to_string(x.dim(1)) + " channels, expected " +
                                std::to_string(ci_));
   const int B = x.dim(0), L = x.dim(2), K = ci_ * k_;
@@ -162,6 +163,7 @@ void ConvTranspose1d<T>::collect(ParamList<T>& list, const std::string& prefix) 
 template <typename T>
 void ConvTranspose1d<T>::forward(const Tensor<T>& x, Tensor<T>& y) {
   require_rank(x, 3, "ConvTranspose1d input");
+  require(&x != &y, "ConvTranspose1d: the output must not be the input");
   require(x.dim(1) == ci_, "ConvTranspose1d: input has " + std::to_string(x.dim(1)) + " channels, expected " +
                                std::to_string(ci_));
   const int B = x.dim(0), L = x.dim(2), N = co_ * k_;

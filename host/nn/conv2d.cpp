@@ -109,6 +109,7 @@ void col2im(const T* cols, int C, int H, int W, int k, int s, int p, int Wo, int
 template <typename T>
 void Conv2d<T>::forward(const Tensor<T>& x, Tensor<T>& y) {
   require_rank(x, 4, "Conv2d input");
+  require(&x != &y, "Conv2d: the output must not be the input");
   require(x.dim(1) == cfg_.in_channels, "Conv2d: input has " + std::to_string(x.dim(1)) + " channels, expected " +
                                             std::to_string(cfg_.in_channels));
   const int B = x.dim(0), H = x.dim(2), W = x.dim(3);

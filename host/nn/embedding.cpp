@@ -58,6 +58,7 @@ inline double lin(int i, int n) { return n > 1 ? -1.0 + 2.0 * i / (n - 1) : 0.0;
 template <typename T>
 void SpatialSoftmax<T>::forward(const Tensor<T>& x, Tensor<T>& y) {
   require_rank(x, 4, "SpatialSoftmax input");
+  require(&x != &y, "SpatialSoftmax: the output must not be the input");
   const int B = x.dim(0), C = x.dim(1), H = x.dim(2), W = x.dim(3), S = H * W;
   x_ = &x;
   a_.resize(x.shape);

@@ -29,6 +29,7 @@ template <typename T>
 void Linear<T>::forward(const Tensor<T>& x, Tensor<T>& y) {
   require(x.rank() >= 1 && x.dim(-1) == in_,
           "Linear: input " + shape_str(x.shape) + ", expected last dim " + std::to_string(in_));
+  require(&x != &y, "Linear: the output must not be the input");
   x_ = &x;
   const int R = static_cast<int>(x.size() / in_);
   std::vector<int> s = x.shape;

@@ -35,6 +35,7 @@ void BatchNorm2d<T>::collect(ParamList<T>& list, const std::string& prefix) {
 template <typename T>
 void BatchNorm2d<T>::forward(const Tensor<T>& x, Tensor<T>& y) {
   require_rank(x, 4, "BatchNorm2d input");
+  require(&x != &y, "BatchNorm2d: the output must not be the input (backward reads x)");
   require(x.dim(1) == C_, "BatchNorm2d: input has " + std::to_string(x.dim(1)) + " channels, expected " +
                               std::to_string(C_));
   const int B = x.dim(0);
@@ -196,6 +197,7 @@ template <typename T>
 void GroupNorm<T>::forward(const Tensor<T>& x, Tensor<T>& y) {
   require(x.rank() >= 2 && x.dim(1) == C_, "GroupNorm: input " + shape_str(x.shape) + ", expected [B, " +
                                                std::to_string(C_) + ", ...]");
+  require(&x != &y, "GroupNorm: the output must not be the input");
   const int B = x.dim(0), cg = C_ / G_;
   const size_t S = x.size() / (static_cast<size_t>(B) * C_), n = cg * S;
   y.resize(x.shape);
@@ -286,6 +288,7 @@ template <typename T>
 void LayerNorm<T>::forward(const Tensor<T>& x, Tensor<T>& y) {
   require(x.rank() >= 1 && x.dim(-1) == E_,
           "LayerNorm: input " + shape_str(x.shape) + ", expected last dim " + std::to_string(E_));
+  require(&x != &y, "LayerNorm: the output must not be the input");
   const size_t R = x.size() / E_;
   y.resize(x.shape);
   xhat_.resize(x.shape);

@@ -52,6 +52,7 @@ void concat(const std::vector<const Tensor<T>*>& xs, int axis, Tensor<T>& y) {
   std::vector<int> s = xs[0]->shape;
   int total = 0;
   for (const Tensor<T>* x : xs) {
+    require(x != &y, "concat: the output must not be one of the inputs");
     bool ok = x->rank() == r;
     for (int i = 0; ok && i < r; ++i) ok = (i == axis) || x->shape[i] == s[i];
     require(ok, "concat: shape " + shape_str(x->shape) + " does not fit " + shape_str(s));
@@ -74,6 +75,7 @@ template <typename T>
 void split(const Tensor<T>& dy, int axis, const std::vector<int>& sizes, const std::vector<Tensor<T>*>& dxs) {
   axis = norm_axis(axis, dy.rank());
   require(sizes.size() == dxs.size(), "split: sizes and outputs differ in number");
+  for (const Tensor<T>* d : dxs) require(d != &dy, "split: an output must not be the input");
   int total = 0;
   for (int n : sizes) total += n;
   require(axis >= 0 && axis < dy.rank() && total == dy.shape[axis], "split: sizes do not add up to " + shape_str(dy.shape));
@@ -94,6 +96,7 @@ void split(const Tensor<T>& dy, int axis, const std::vector<int>& sizes, const s
 template <typename T>
 void nchw_to_tokens(const Tensor<T>& x, Tensor<T>& y) {
   require_rank(x, 4, "nchw_to_tokens input");
+  require(&x != &y, "nchw_to_tokens: the output must not be the input");
   const int B = x.dim(0), C = x.dim(1), S = x.dim(2) * x.dim(3);
   y.resize({B, S, C});
   for (int b = 0; b < B; ++b)
@@ -104,6 +107,7 @@ void nchw_to_tokens(const Tensor<T>& x, Tensor<T>& y) {
 template <typename T>
 void tokens_to_nchw(const Tensor<T>& x, int H, int W, Tensor<T>& y) {
   require(x.rank() == 3 && x.dim(1) == H * W, "tokens_to_nchw: input " + shape_str(x.shape) + " is not [B, H*W, C]");
+  require(&x != &y, "tokens_to_nchw: the output must not be the input");
   const int B = x.dim(0), C = x.dim(2), S = H * W;
   y.resize({B, C, H, W});
   for (int b = 0; b < B; ++b)
@@ -115,6 +119,7 @@ template <typename T>
 void mean_axis(const Tensor<T>& x, int axis, Tensor<T>& y) {
   axis = norm_axis(axis, x.rank());
   require(axis >= 0 && axis < x.rank(), "mean_axis: axis out of range");
+  require(&x != &y, "mean_axis: the output must not be the input");
   size_t outer, inner;
   outer_inner(x.shape, axis, outer, inner);
   const int n = x.shape[axis];

@@ -1,6 +1,8 @@
 #pragma once
 // Parameter-free glue ops, each forward next to its backward. Input gradients are assigned,
 // except add_into, which is the accumulation helper for an activation with several consumers.
+// Element-wise ops (add, add_into, scale) may write in place; the others reject an output that
+// is one of their inputs (dpga::Error).
 #include <vector>
 
 #include "nn/layer.h"

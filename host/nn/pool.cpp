@@ -15,6 +15,7 @@ MaxPool2d<T>::MaxPool2d(int kernel, int stride, int padding) : k_(kernel), s_(st
 template <typename T>
 void MaxPool2d<T>::forward(const Tensor<T>& x, Tensor<T>& y) {
   require_rank(x, 4, "MaxPool2d input");
+  require(&x != &y, "MaxPool2d: the output must not be the input");
   const int B = x.dim(0), C = x.dim(1), H = x.dim(2), W = x.dim(3);
   const int Ho = (H + 2 * p_ - k_) / s_ + 1, Wo = (W + 2 * p_ - k_) / s_ + 1;
   require(Ho > 0 && Wo > 0, "MaxPool2d: input " + shape_str(x.shape) + " smaller than the kernel");
