@@ -151,20 +151,23 @@ bool fill_triangle(const Frame& f, const ScreenVert& a, const ScreenVert& b, con
   const float oy = static_cast<float>(static_cast<double>(v[0].Y) / kOne);
   for (int64_t y = y0; y <= y1; ++y) {
     const int64_t py = y << kSubBits, px = x0 << kSubBits;
-    int64_t e[3];
-    for (int k = 0; k < 3; ++k) e[k] = ex[k] * (py - v[k].Y) - ey[k] * (px - v[k].X) + bias[k];
-    const float dy = static_cast<float>(y) - oy;
-    bool entered = false;
-    size_t index = static_cast<size_t>(y) * f.W + static_cast<size_t>(x0);
-    for (int64_t x = x0; x <= x1; ++x, ++index) {
-      if ((e[0] | e[1] | e[2]) >= 0) {
-        entered = true;
-        fn.sample(index, static_cast<float>(x) - ox, dy);
-      } else if (entered) {
-        break;  // a triangle's row is one span
+    // Along the row E_k(x0 + n) = e - step n with step = dy_k * kOne; solve E_k >= 0 for the
+    // span [n_lo, n_hi] exactly in integers (the same samples a per-sample test would take).
+    int64_t n_lo = 0, n_hi = x1 - x0;
+    for (int k = 0; k < 3; ++k) {
+      const int64_t e = ex[k] * (py - v[k].Y) - ey[k] * (px - v[k].X) + bias[k];
+      const int64_t step = ey[k] * kOne;
+      if (step == 0) {
+        if (e < 0) n_hi = -1;
+      } else if (step > 0) {
+        n_hi = e < 0 ? -1 : std::min(n_hi, e / step);
+      } else if (e < 0) {
+        n_lo = std::max(n_lo, (-e - step - 1) / -step);  // ceil(-e / |step|)
       }
-      for (int k = 0; k < 3; ++k) e[k] -= ey[k] * kOne;
     }
+    const float dy = static_cast<float>(y) - oy;
+    size_t index = static_cast<size_t>(y) * f.W + static_cast<size_t>(x0 + n_lo);
+    for (int64_t x = x0 + n_lo; x <= x0 + n_hi; ++x, ++index) fn.sample(index, static_cast<float>(x) - ox, dy);
   }
   return true;
 }
