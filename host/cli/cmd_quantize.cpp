@@ -1,0 +1,169 @@
+// `dpga quantize`: float checkpoint -> .dpga blob (+ C header) with a float-vs-integer report
+// (docs/quantization.md). `--random-init SEED --config CFG` quantizes a randomly initialised
+// model on synthetic frames (the shape-only model behind the golden vectors until a trained one
+// exists).
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+
+#include <nlohmann/json.hpp>
+
+#include "cli/command.h"
+#include "data/dataset.h"
+#include "policy/checkpoint.h"
+#include "policy/trainer.h"
+#include "quant/model_blob.h"
+#include "quant/quantize.h"
+#include "util/atomic_file.h"
+#include "util/error.h"
+#include "util/progress.h"
+
+namespace {
+
+using namespace dpga;
+
+struct Args {
+  std::string ckpt, data, out, header, name = "kDpgaModel", config = "models/configs/m7.json", task;
+  int calib = 48, heldout = 16;
+  long long random_init = -1;
+  bool raw_weights = false, json = false;
+} args;
+
+// Observation windows (To frames ending at t, padded with the first frame) from the dataset.
+std::vector<quant::PolicySample> windows(const std::vector<data::Episode>& eps, const policy::PolicyConfig& cfg,
+                                         bool odd, int count) {
+  std::vector<std::pair<int, int>> all;  // (episode, t)
+  for (int e = 0; e < static_cast<int>(eps.size()); ++e)
+    for (int t = 0; t < eps[e].num_steps(); ++t)
+      if (eps.size() > 1 ? ((e % 2 == 1) == odd) : ((t % 2 == 1) == odd)) all.push_back({e, t});
+  require(!all.empty(), "the dataset has no frames for the " + std::string(odd ? "held-out" : "calibration") + " split");
+  std::vector<quant::PolicySample> out;
+  const int n = std::min<int>(count, static_cast<int>(all.size()));
+  for (int i = 0; i < n; ++i) {
+    const auto [e, t] = all[static_cast<size_t>(i) * all.size() / n];
+    const data::Episode& ep = eps[e];
+    quant::PolicySample s;
+    for (int o = 0; o < cfg.obs_horizon; ++o) {
+      const int tt = std::max(0, t - (cfg.obs_horizon - 1 - o));
+      std::vector<uint8_t> f;
+      for (const std::string& cam : cfg.cameras) {
+        int ci = -1;
+        for (int c = 0; c < static_cast<int>(ep.cameras.size()); ++c)
+          if (ep.cameras[c].name == cam) ci = c;
+        require(ci >= 0, "the dataset has no camera '" + cam + "'");
+        require(ep.cameras[ci].width == cfg.image_width && ep.cameras[ci].height == cfg.image_height,
+                "the dataset's images are not " + std::to_string(cfg.image_width) + "x" + std::to_string(cfg.image_height));
+        const uint8_t* p = ep.frame(ci, tt);
+        f.insert(f.end(), p, p + static_cast<size_t>(cfg.image_width) * cfg.image_height * 3);
+      }
+      s.frames.push_back(std::move(f));
+      for (int j = 0; j < cfg.state_dim; ++j) s.state.push_back(ep.joint_pos(tt, j));
+    }
+    out.push_back(std::move(s));
+  }
+  return out;
+}
+
+void run() {
+  require(!args.out.empty(), "--out is required");
+  check_writable_destination(args.out);
+  std::unique_ptr<policy::DpgaNet<float>> net;
+  policy::Normalizer sn, an;
+  std::vector<quant::PolicySample> calib, held;
+  std::vector<data::Episode> eps;
+  std::string task = args.task;
+  if (args.random_init >= 0) {
+    require(args.ckpt.empty(), "--random-init and --ckpt are exclusive");
+    const policy::PolicyConfig cfg = policy::PolicyConfig::load(args.config);
+    net = std::make_unique<policy::DpgaNet<float>>(cfg, policy::Variant::kDefault, static_cast<uint64_t>(args.random_init));
+    sn.min.assign(cfg.state_dim, -3.1416);
+    sn.max.assign(cfg.state_dim, 3.1416);
+    an = sn;
+    if (task.empty()) task = "random";
+  } else {
+    require(!args.ckpt.empty(), "--ckpt (or --random-init) is required");
+    require(!args.data.empty(), "--data is required with --ckpt (calibration frames)");
+    const policy::Checkpoint ck = policy::load_checkpoint(args.ckpt);
+    policy::PolicyConfig cfg;
+    policy::Variant variant;
+    try {
+      cfg = policy::PolicyConfig::from_json(ck.meta.at("config"));
+      variant = policy::parse_variant(ck.meta.at("variant").get<std::string>());
+      sn = policy::Normalizer::from_json(ck.meta.at("state_normalizer"));
+      an = policy::Normalizer::from_json(ck.meta.at("action_normalizer"));
+    } catch (const nlohmann::json::exception& e) {
+      throw Error(std::string("checkpoint metadata is malformed: ") + e.what());
+    }
+    quant::dims_of(cfg, variant);  // refuses variants without a format before any work
+    net = std::make_unique<policy::DpgaNet<float>>(cfg, variant, 0);
+    policy::load_weights(ck, args.raw_weights ? "param/" : "ema/", net->params());
+    require(std::filesystem::exists(args.data), "dataset '" + args.data + "' does not exist");
+    eps = data::read_dataset(args.data);
+    require(!eps.empty(), "the dataset has no episodes");
+    if (task.empty()) task = eps[0].task;
+  }
+  net->set_training(false);
+  const policy::PolicyConfig& cfg = net->config();
+  const fmt::Dims dims = quant::dims_of(cfg, net->variant());
+  if (eps.empty()) {
+    calib = quant::synthetic_samples(dims, args.calib, 1);
+    held = quant::synthetic_samples(dims, args.heldout, 2);
+  } else {
+    calib = windows(eps, cfg, false, args.calib);
+    held = windows(eps, cfg, true, args.heldout);
+  }
+  Progress bar("quantize", 3, !args.json);
+  quant::QuantizedModel m = quant::quantize_model(*net, sn, an, calib, task);
+  if (!eps.empty()) {
+    const data::Episode& e0 = eps[0];
+    for (int c = 0; c < dims.cameras; ++c)
+      for (const auto& cam : e0.cameras)
+        if (cam.name == cfg.cameras[c])
+          m.intrinsics_q16[c] = {static_cast<int32_t>(cam.fx * 65536), static_cast<int32_t>(cam.fy * 65536),
+                                 static_cast<int32_t>(cam.cx * 65536), static_cast<int32_t>(cam.cy * 65536)};
+    for (int c = 0; c < dims.cameras; ++c)
+      for (int k = 0; k < dims.keypoints && k < e0.num_keypoints(); ++k) {
+        m.keypoint_names[c * dims.keypoints + k] = e0.keypoints[k].name.substr(0, 15);
+        m.keypoint_dynamic[c * dims.keypoints + k] = e0.keypoints[k].dynamic ? 1 : 0;
+      }
+  }
+  bar.update(1, "calibrated");
+  const std::vector<uint8_t> blob = quant::serialize_blob(m);
+  write_file_atomically(args.out, blob);
+  if (!args.header.empty()) quant::write_c_header(args.header, args.name, blob);
+  bar.update(2, "written");
+  const quant::QuantReport r = quant::compare_float_int(*net, sn, an, m, held, 1000);
+  bar.finish();
+  nlohmann::json j = {{"out", args.out},
+                      {"bytes", blob.size()},
+                      {"arena_bytes", fmt::arena_bytes(dims)},
+                      {"variant", policy::variant_name(net->variant())},
+                      {"calibration_samples", calib.size()},
+                      {"report", r.to_json()}};
+  if (args.json) {
+    std::printf("%s\n", j.dump(2).c_str());
+  } else {
+    std::printf("wrote %s (%zu bytes, arena %u bytes)\n", args.out.c_str(), blob.size(), fmt::arena_bytes(dims));
+    std::printf("float vs integer on %d held-out samples: keypoints %.3f px mean (max %.3f; goal <= 1.0), "
+                "DDIM actions RMS %.4f normalized (max %.4f; goal <= 0.03), first-step eps RMS %.4f\n",
+                r.samples, r.kp_mean_px, r.kp_max_px, r.action_rms, r.action_max, r.eps_rms_first);
+  }
+}
+
+cli::Command quantize_command("quantize", "quantize a checkpoint into a .dpga model blob (+ C header)", [](CLI::App& app) {
+  app.add_option("--ckpt", args.ckpt, "float checkpoint (RUN/last.ckpt)");
+  app.add_option("--data", args.data, "dataset (.h5) for calibration and the held-out report");
+  app.add_option("--out", args.out, "output .dpga file")->required();
+  app.add_option("--header", args.header, "also write a C header with the blob");
+  app.add_option("--name", args.name, "C array name in --header");
+  app.add_option("--calib", args.calib, "calibration samples")->check(CLI::Range(1, 100000));
+  app.add_option("--heldout", args.heldout, "held-out samples for the report")->check(CLI::Range(1, 100000));
+  app.add_option("--random-init", args.random_init, "quantize a randomly initialised model (this seed) on synthetic frames");
+  app.add_option("--config", args.config, "model config for --random-init");
+  app.add_option("--task", args.task, "task name stored in the blob");
+  app.add_flag("--raw-weights", args.raw_weights, "use the raw weights instead of the EMA weights");
+  cli::add_json_flag(app, args.json);
+  app.callback(run);
+}, 40);
+
+}  // namespace
