@@ -50,7 +50,7 @@ data::Episode synthetic_episode(int steps) {
     for (int y = 0; y < 96; ++y)
       for (int x = 0; x < 128; ++x) {
         double r = std::hypot(x - bx, y - by);
-        double g = r < 10 ? 150 + 50 * std::sin(0.9 * (x - bx) + 0.4 * (y - by))
+        double g = r < 10 ? 150 + 50 * std::sin(0.9 * (x - bx) + 0.4 * (y - by)) + 40 * std::sin(-0.5 * (x - bx) + 1.1 * (y - by))
                           : 110 + 35 * std::sin(0.31 * x + 0.17 * y) + 20 * std::sin(-0.23 * x + 0.41 * y);
         for (int c = 0; c < 3; ++c)
           img[(y * 128 + x) * 3 + c] = static_cast<uint8_t>(std::clamp(g * (1.0 - 0.2 * c) + 10 * c, 0.0, 255.0));
@@ -114,7 +114,7 @@ nlohmann::json run_dataset_io(const BenchOptions& o) {
 nlohmann::json run_lk_track(const BenchOptions& o) {
   std::string source;
   std::vector<data::Episode> eps = bench_episodes(o, source);
-  int64_t frames = 0;
+  int64_t frames = 0, lost = 0;
   auto t0 = Clock::now();
   const double c0 = cpu_seconds();
   for (data::Episode& ep : eps)
@@ -126,9 +126,11 @@ nlohmann::json run_lk_track(const BenchOptions& o) {
           clicks[k] = Eigen::Vector2d(tr(0, 2 * k), tr(0, 2 * k + 1));
       data::annotate_camera(ep, c, clicks, data::TrackerParams{});
       frames += ep.num_steps();
+      for (uint8_t s : ep.camera_keypoints[c].status) lost += s == uint8_t(data::KeypointStatus::kLost);
     }
   const double s = seconds_since(t0), cs = cpu_seconds() - c0;
   return {{"frames_from", source}, {"frames", frames}, {"frames_per_s", frames / s}, {"frames_per_cpu_s", frames / cs},
+          {"lost_keypoint_frames", lost},
           {"width", eps[0].cameras[0].width}, {"height", eps[0].cameras[0].height}};
 }
 
