@@ -83,6 +83,7 @@ void Conv1d<T>::forward(const Tensor<T>& x, Tensor<T>& y) {
 template <typename T>
 void Conv1d<T>::backward(const Tensor<T>& dy, Tensor<T>* dx) {
   require(x_ != nullptr, "Conv1d: backward without forward");
+  require(dx != &dy, "Conv1d: dx must not be dy");
   const Tensor<T>& x = *x_;
   const int B = x.dim(0), L = x.dim(2), K = ci_ * k_;
   require(dy.shape == std::vector<int>({B, co_, Lo_}), "Conv1d: dy shape " + shape_str(dy.shape));
@@ -200,6 +201,7 @@ void ConvTranspose1d<T>::forward(const Tensor<T>& x, Tensor<T>& y) {
 template <typename T>
 void ConvTranspose1d<T>::backward(const Tensor<T>& dy, Tensor<T>* dx) {
   require(x_ != nullptr, "ConvTranspose1d: backward without forward");
+  require(dx != &dy, "ConvTranspose1d: dx must not be dy");
   const Tensor<T>& x = *x_;
   const int B = x.dim(0), L = x.dim(2), N = co_ * k_;
   require(dy.shape == std::vector<int>({B, co_, Lo_}), "ConvTranspose1d: dy shape " + shape_str(dy.shape));

@@ -155,6 +155,7 @@ void Conv2d<T>::forward(const Tensor<T>& x, Tensor<T>& y) {
 template <typename T>
 void Conv2d<T>::backward(const Tensor<T>& dy, Tensor<T>* dx) {
   require(x_ != nullptr, "Conv2d: backward without forward");
+  require(dx != &dy, "Conv2d: dx must not be dy");
   const Tensor<T>& x = *x_;
   const int B = x.dim(0), H = x.dim(2), W = x.dim(3);
   const int Ci = cfg_.in_channels, Co = cfg_.out_channels, k = cfg_.kernel;

@@ -19,7 +19,9 @@
 //   batch, or as two instances that share Parameter objects (see "shared parameters").
 //
 // backward(dy, dx...) — given dL/dy (same shape as y):
-//   * input gradients are ASSIGNED: dx is resized and overwritten (never read). When an
+//   * input gradients are ASSIGNED: dx is resized and overwritten (never read). Outputs never
+//     alias inputs (forward(x, x) is rejected with dpga::Error); element-wise layers accept
+//     dx == dy, shape-changing ones reject it. When an
 //     activation feeds several consumers, the caller sums their dx (ops.h: add_into).
 //     Passing nullptr for dx (where the signature takes a pointer) skips that computation
 //     (e.g. the first conv, whose input is the image).

@@ -45,6 +45,7 @@ void Linear<T>::forward(const Tensor<T>& x, Tensor<T>& y) {
 template <typename T>
 void Linear<T>::backward(const Tensor<T>& dy, Tensor<T>* dx) {
   require(x_ != nullptr, "Linear: backward without forward");
+  require(dx != &dy, "Linear: dx must not be dy");
   const Tensor<T>& x = *x_;
   const int R = static_cast<int>(x.size() / in_);
   require(dy.size() == static_cast<size_t>(R) * out_ && dy.dim(-1) == out_, "Linear: dy shape " + shape_str(dy.shape));

@@ -74,6 +74,7 @@ void MaxPool2d<T>::forward(const Tensor<T>& x, Tensor<T>& y) {
 template <typename T>
 void MaxPool2d<T>::backward(const Tensor<T>& dy, Tensor<T>& dx) {
   require(dy.size() == argmax_.size(), "MaxPool2d: dy shape " + shape_str(dy.shape));
+  require(&dx != &dy, "MaxPool2d: dx must not be dy");
   dx.resize(in_shape_);
   const int BC = in_shape_[0] * in_shape_[1], HW = in_shape_[2] * in_shape_[3];
   const int per = static_cast<int>(dy.size()) / BC;
