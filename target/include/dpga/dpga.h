@@ -7,13 +7,15 @@
 // Arithmetic is bit-exact across x86-64, aarch64, armhf and Cortex-M (docs/fixed-point.md).
 //
 // Contents: status codes; image helpers; the fixed-point pyramidal Lucas-Kanade tracker;
-// reference integer kernels (dpga/kernels section below). The model loader, encoder, DDIM
-// sampler and policy step are added here as they land (docs/target.md).
+// the model loader; the policy step (encoder, override merge, U-Net, DDIM); reference integer
+// kernels (dpga/kernels section below). docs/target.md documents the API.
 #ifndef DPGA_DPGA_H
 #define DPGA_DPGA_H
 
 #include <stddef.h>
 #include <stdint.h>
+
+#include "dpga_shared/model_format.h"
 
 namespace dpga {
 
@@ -126,6 +128,96 @@ Status tracker_set_reference(Tracker* tracker, const uint8_t* gray, int32_t stri
 // (0 if the point was lost before it was computed). Points may alias (prev == next).
 Status tracker_track(Tracker* tracker, const uint8_t* gray, int32_t stride, const TrackPoint* prev,
                      TrackPoint* next, uint8_t* status, int32_t* error_q8, int32_t count);
+
+
+// ---------------------------------------------------------------------------------------------
+// Model: a const view of a validated .dpga blob (docs/model-format.md) plus the caller's arena
+// (all mutable data of the policy). MuJoCo style: the blob is never written, the arena holds
+// every activation, the cached encodings of the last obs_horizon frames and the conditioning.
+// The blob and the arena must be 16-byte aligned (kErrMisaligned); the blob must outlive the
+// Model. Multi-byte fields are read in place, so the target must be little-endian (all are).
+
+struct Model {
+  const uint8_t* blob;
+  uint32_t blob_bytes;
+  uint32_t section_count;
+  fmt::Dims dims;
+  uint8_t* arena;
+  size_t arena_size;
+  uint32_t magic;  // set by a successful model_init
+};
+
+// Arena bytes the model in `blob` needs (the header's arena_bytes), 0 if fewer than 28 bytes or
+// the magic is wrong. Does not validate the blob: model_init does.
+size_t model_arena_size(const uint8_t* blob, size_t size);
+
+// Validates the blob with every check of docs/model-format.md section 1, in that order
+// (kErrBlobTruncated, kErrBlobBadMagic, kErrBlobBadVersion, kErrBlobCrcMismatch,
+// kErrBlobMalformed), then the arena (kErrBufferTooSmall if arena_size < arena_bytes, even by one
+// byte). On failure the Model is marked uninitialised. Nothing outside the arena is written later.
+Status model_init(Model* model, const uint8_t* blob, size_t size, uint8_t* arena, size_t arena_size);
+
+// ---------------------------------------------------------------------------------------------
+// Policy: tracker -> encoder -> override merge -> DDIM sampler (docs/target.md section 2).
+
+// A first-frame correction ("click"): keypoint `keypoint` of camera `camera` is at `px` (Q16
+// pixels). Clicks outside the image saturate to the border pixel.
+struct KeypointOverride {
+  int32_t camera;
+  int32_t keypoint;
+  TrackPoint px;
+};
+
+struct Policy {
+  const Model* model;
+  Tracker trackers[fmt::kMaxCameras];
+  uint8_t* gray[fmt::kMaxCameras];
+  int32_t overridden[fmt::kMaxCameras][fmt::kMaxKeypoints];  // 1 while the override holds
+  TrackPoint override_px[fmt::kMaxCameras][fmt::kMaxKeypoints];
+  uint8_t track_status[fmt::kMaxCameras][fmt::kMaxKeypoints];
+  int32_t frames;  // frames encoded since the last reset
+  uint32_t magic;
+};
+
+// Bytes of the caller buffer policy_init needs for the trackers and grey frames (one per camera,
+// tracker_default_config of the model's image size); 0 if the model is not initialised.
+size_t policy_tracker_buffer_size(const Model* model);
+
+// Binds a policy to an initialised model and lays the trackers out in `buffer` (any alignment).
+// Leaves the policy reset without overrides.
+Status policy_init(Policy* policy, const Model* model, void* buffer, size_t size);
+
+// Starts a new episode: forgets the cached frames (the next frame is duplicated over the whole
+// obs horizon) and sets the first-frame keypoint overrides (count may be 0; camera / keypoint
+// out of range -> kErrInvalidArgument). Dynamic overridden keypoints are tracked from the next
+// frame on; static ones stay where they were clicked.
+Status policy_reset(Policy* policy, const KeypointOverride* overrides, int32_t count);
+
+struct PolicyInput {
+  const uint8_t* const* rgb;  // per camera, width x height interleaved RGB, tightly packed
+  const int32_t* state;       // state_dim raw joint angles / gripper, Q16 dataset units
+  uint64_t seed;              // initial DDIM noise (philox stream fmt::kNoiseStream)
+};
+
+// Outputs; every pointer except actions may be null.
+struct PolicyOutput {
+  int32_t* actions;         // [action_horizon][action_dim] Q16 dataset units
+  int16_t* sample;          // [action_horizon][action_dim] the final normalised sample, Q12
+  int32_t* keypoints_unit;  // [cameras][keypoints][2] predicted, unit coordinates Q16
+  int32_t* keypoints_px;    // [cameras][keypoints][2] predicted, pixels Q16
+  int8_t* features;         // [cameras][keypoints][d_model] predicted features f (int8)
+  TrackPoint* tracked_px;   // [cameras][keypoints] override positions in use (0 where none)
+  uint8_t* track_status;    // [cameras][keypoints] TrackStatus of overridden dynamic keypoints
+  int16_t* eps_trace;       // [ddim_steps][action_horizon][action_dim] U-Net eps per DDIM step
+};
+
+// One control step on the new frame(s). Reproducible: the same model, reset, frames, states and
+// seeds give the same outputs bit for bit on every architecture.
+Status policy_step(Policy* policy, const PolicyInput& input, PolicyOutput* output);
+
+// Unit <-> pixel conversions of model-format.md section 3.2 (size = image width or height).
+int32_t pixel_to_unit_q16(int32_t px_q16, int32_t size);
+int32_t unit_to_pixel_q16(int32_t unit_q16, int32_t size);
 
 
 // ---------------------------------------------------------------------------------------------
