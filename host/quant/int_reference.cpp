@@ -433,7 +433,8 @@ std::vector<int8_t> IntReference::condition(const FrameTrace* frames, const int3
           const Vec& ob = g.sec(comp, ab + fmt::enc::kOverride, fmt::kBias);
           for (int e = 0; e < E; ++e) {
             int64_t acc = 0;
-            for (int j = 0; j < 2; ++j) acc += ap[2 * e + j] * (int64_t{ov->unit_q16[2 * ck + j]} - ob[j]);
+            for (int j = 0; j < 2; ++j)
+              acc += ap[2 * e + j] * (std::clamp<int64_t>(ov->unit_q16[2 * ck + j], -(1 << 17), 1 << 17) - ob[j]);
             z[e] = sat8(int64_t{sat32(rounding_divide_by_pot64(acc, 30))} + op[0]);
           }
         }

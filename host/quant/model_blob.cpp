@@ -61,6 +61,73 @@ std::string get_name(const uint8_t* p, size_t cap) {
 
 [[noreturn]] void fail(BlobErrorKind k, const std::string& what) { throw BlobError(k, "model blob: " + what); }
 
+bool mult_ok(int64_t m) { return m == 0 || (m >= (int64_t{1} << 30) && m <= INT32_MAX); }
+
+// The parameter-range checks of docs/model-format.md §1 (so no malformed value reaches the
+// arithmetic): multipliers in {0} or [2^30, 2^31), shifts in [-31, 30] ([-31, 14] where
+// requantize64 reads them), clamps ordered, DDIM coefficients below 2^46, ADD left shift <= 24.
+void validate_parameters(const QuantizedModel& m) {
+  auto bad = [](uint32_t id, const char* what) { fail(BlobErrorKind::kMalformed, "section " + section_name(id) + ": " + what); };
+  auto ms = [&](uint32_t id, int64_t mult, int64_t shift, int max_shift) {
+    if (!mult_ok(mult)) bad(id, "multiplier out of range");
+    if (shift < -31 || shift > max_shift) bad(id, "shift out of range");
+  };
+  for (const auto& [id, sec] : m.sections) {
+    const uint32_t layer_id = id & ~0xFu, role = id & 0xF;
+    const auto& v = sec.values;
+    auto has = [&](uint32_t r) { return m.sections.count(layer_id | r) != 0; };
+    const bool s16_conv = has(fmt::kBias) && m.sections.at(layer_id | fmt::kBias).dtype == fmt::kI64;
+    if (role == fmt::kMult)
+      for (int64_t x : v)
+        if (!mult_ok(x)) bad(id, "multiplier out of range");
+    if (role == fmt::kShift)
+      for (int64_t x : v)
+        if (x < -31 || x > (s16_conv ? 14 : 30)) bad(id, "shift out of range");
+    if (role == fmt::kTable && sec.dtype == fmt::kI64)  // DDIM coefficients
+      for (int64_t x : v)
+        if (x <= -(int64_t{1} << 46) || x >= (int64_t{1} << 46)) bad(id, "DDIM coefficient out of range");
+    if (role == fmt::kTable && sec.dtype == fmt::kU16 && v[0] != 32768)  // softmax: the max term is exactly 1
+      bad(id, "softmax table must start with 32768");
+    // Bounds that keep the int64 products of the override and the normalizer exact.
+    const uint32_t comp = id >> 16, layer = (id >> 4) & 0xFFF;
+    if (comp == fmt::kGlobal && layer == fmt::glob::kNormalizer)
+      for (int64_t x : v)
+        if (x < -(int64_t{1} << 30) || x > (int64_t{1} << 30) || (role == fmt::kExtra && (x < -(1 << 24) || x > (1 << 24))))
+          bad(id, "normalizer value out of range");
+    if (comp >= 1 && comp <= uint32_t(fmt::kMaxCameras) && role == fmt::kBias && sec.dtype == fmt::kI32 && v.size() == 2 &&
+        !has(fmt::kMult))  // override b (Q16)
+      for (int64_t x : v)
+        if (x < -(1 << 24) || x > (1 << 24)) bad(id, "override offset out of range");
+    if (role != fmt::kParams) continue;
+    if (v.size() == fmt::kConvParams && has(fmt::kWeights) && !has(fmt::kTable)) {  // conv / linear
+      const bool s16_out = v[2] < -128 || v[3] > 127;
+      const int64_t lo = s16_out ? -32768 : -128, hi = s16_out ? 32767 : 127;
+      if (v[2] > v[3] || v[2] < lo || v[3] > hi || v[1] < lo || v[1] > hi) bad(id, "bad output clamp");
+      if (v[0] < -128 || v[0] > 127) bad(id, "bad input zero point");
+    } else if (v.size() == fmt::kAddParams) {
+      ms(id, v[1], v[2], 30);
+      ms(id, v[4], v[5], 30);
+      ms(id, v[7], v[8], 30);
+      if (v[6] < 0 || v[6] > 24) bad(id, "bad left shift");
+      if (v[10] > v[11] || v[10] < -128 || v[11] > 127) bad(id, "bad output clamp");
+    } else if (v.size() == fmt::kNormParams && has(fmt::kGamma)) {
+      if (v[4] > v[5] || v[4] < -128 || v[5] > 127) bad(id, "bad output clamp");
+      if (v[2] < 0 || v[2] >= (1 << 20)) bad(id, "epsilon out of range (0 <= eps_n2 < 2^52)");
+    } else if (v.size() == fmt::kScoresParams) {
+      ms(id, v[2], v[3], 30);
+    } else if (v.size() == fmt::kPVParams && !has(fmt::kWeights)) {
+      ms(id, v[1], v[2], 30);
+    } else if (v.size() == fmt::kFilmParams && has(fmt::kTable)) {
+      ms(id, v[1], v[2], 30);
+    } else if (v.size() == fmt::kConcatParams) {
+      ms(id, v[1], v[2], 30);
+      ms(id, v[4], v[5], 30);
+    } else if (v.size() == fmt::kConvertParams) {
+      ms(id, v[0], v[1], 30);
+    }
+  }
+}
+
 }  // namespace
 
 std::vector<uint8_t> serialize_blob(const QuantizedModel& m) {
@@ -175,6 +242,7 @@ QuantizedModel parse_blob(const uint8_t* data, size_t size) {
     const uint32_t w = fmt::dtype_bytes(dtype);
     for (size_t j = 0; j < sec.values.size(); ++j) sec.values[j] = get(data + offset + w * j, dtype);
   }
+  validate_parameters(m);
   return m;
 }
 

@@ -6,6 +6,7 @@
 
 #include "dpga_shared/crc32.h"
 #include "dpga_shared/little_endian.h"
+#include "quant/int_reference.h"
 #include "quant/model_blob.h"
 #include "quant/quantize.h"
 #include "quant_fixture.h"
@@ -89,6 +90,19 @@ TEST(ModelBlob, DistinctErrorsForTruncationVersionAndCrc) {
   EXPECT_EQ(load_error(o), BlobErrorKind::kMalformed);
 }
 
+TEST(ModelBlob, ParameterRangesAreChecked) {
+  // A shift outside [-31, 30] (with a correct CRC) is malformed, not undefined arithmetic later.
+  for (uint32_t role : {fmt::kShift, fmt::kMult}) {
+    QuantizedModel m = model();
+    m.at(fmt::section_id(1, fmt::enc::kStem, role))[0] = role == fmt::kShift ? 40 : 12345;
+    const std::vector<uint8_t> b = serialize_blob(m);
+    EXPECT_EQ(load_error(b), BlobErrorKind::kMalformed) << role;
+  }
+  QuantizedModel m = model();
+  m.at(fmt::section_id(fmt::kGlobal, fmt::glob::kDdim, fmt::kTable))[0] = int64_t{1} << 50;
+  EXPECT_EQ(load_error(serialize_blob(m)), BlobErrorKind::kMalformed);
+}
+
 TEST(ModelBlob, RefusesValuesThatDoNotFitTheirType) {
   QuantizedModel m = model();
   m.at(fmt::section_id(1, fmt::enc::kStem, fmt::kWeights))[0] = 300;
@@ -108,6 +122,45 @@ TEST(ModelBlob, CHeaderHoldsTheBlobAndArena) {
   EXPECT_NE(s.find("#define kTinyModel_ARENA_BYTES " + std::to_string(fmt::arena_bytes(model().dims)) + "u"),
             std::string::npos);
   EXPECT_THROW(write_c_header(path, "9bad", b), Error);
+}
+
+}  // namespace
+}  // namespace dpga::quant
+
+namespace dpga::quant {
+namespace {
+
+// Deterministic mutation loop: random byte flips / truncations (CRC refreshed half of the time
+// so mutations reach the structural checks) are rejected with a BlobError or, when accepted,
+// run through the integer reference without failure (values are only ever clamped).
+TEST(ModelBlob, MutatedBlobsAreRejectedOrRunCleanly) {
+  const std::vector<uint8_t> good = serialize_blob(model());
+  uint64_t s = 12345;
+  auto next = [&] { s = s * 6364136223846793005ull + 1442695040888963407ull; return static_cast<uint32_t>(s >> 33); };
+  std::vector<uint8_t> img(static_cast<size_t>(model().dims.image_width) * model().dims.image_height * 3, 77);
+  int rejected = 0, accepted = 0;
+  for (int i = 0; i < 400; ++i) {
+    std::vector<uint8_t> b = good;
+    const int flips = 1 + next() % 4;
+    for (int f = 0; f < flips; ++f) {
+      // Header / table bytes half of the time, anywhere otherwise.
+      const size_t limit = next() % 2 ? std::min<size_t>(b.size(), fmt::kHeaderBytes + 16 * 40) : b.size();
+      b[next() % limit] ^= static_cast<uint8_t>(1u << (next() % 8));
+    }
+    if (next() % 8 == 0) b.resize(next() % b.size());
+    if (next() % 2 && b.size() > 16) refresh_crc(b);
+    try {
+      const QuantizedModel m = parse_blob(b.data(), b.size());
+      const IntReference ref(m);
+      const FrameTrace t = ref.encode_frame(img.data());
+      ++accepted;
+      EXPECT_EQ(t.cameras.size(), 1u);
+    } catch (const BlobError&) {
+      ++rejected;
+    }
+  }
+  EXPECT_GT(rejected, 100);
+  EXPECT_GT(accepted, 10);
 }
 
 }  // namespace
