@@ -10,16 +10,25 @@
 namespace dpga {
 namespace detail {
 
-const uint8_t* section(const Model& m, uint32_t id) {
+namespace {
+// The table entry of section `id` (binary search: ids are strictly ascending), or null.
+const uint8_t* entry(const Model& m, uint32_t id) {
   const uint8_t* table = m.blob + fmt::kHeaderBytes;
   uint32_t lo = 0, hi = m.section_count;
   while (lo < hi) {
     const uint32_t mid = lo + (hi - lo) / 2;
-    const uint32_t got = le::read_u32(table + fmt::kSectionEntryBytes * mid);
-    if (got == id) return m.blob + le::read_u32(table + fmt::kSectionEntryBytes * mid + 8);
+    const uint8_t* e = table + fmt::kSectionEntryBytes * mid;
+    const uint32_t got = le::read_u32(e);
+    if (got == id) return e;
     if (got < id) lo = mid + 1; else hi = mid;
   }
   return nullptr;
+}
+}  // namespace
+
+const uint8_t* section(const Model& m, uint32_t id) {
+  const uint8_t* e = entry(m, id);
+  return e != nullptr ? m.blob + le::read_u32(e + 8) : nullptr;
 }
 
 bool arena_plan(const fmt::Dims& d, ArenaPlan* p) {
@@ -28,6 +37,22 @@ bool arena_plan(const fmt::Dims& d, ArenaPlan* p) {
   const uint32_t K = uint32_t(d.keypoints);
   uint32_t o = 0;
   auto take = [&o](uint32_t bytes) { const uint32_t at = o; o += fmt::round16(bytes); return at; };
+  // Persistent regions first (cached encodings, conditioning), then the per-step ones, so that
+  // everything from the first backbone buffer to the end is one contiguous scratch area.
+  uint32_t skips = 0, widest = 0, film = 0;
+  const uint32_t Ta = uint32_t(d.action_horizon), Da = uint32_t(d.action_dim);
+  for (int32_t l = 0; l < d.unet_levels; ++l) {
+    skips += (Ta >> l) * uint32_t(d.down_dims[l]);
+    const uint32_t w = (Ta >> l) * 2u * uint32_t(d.down_dims[l]);
+    if (w > widest) widest = w;
+  }
+  for (int32_t r = 0; r < d.res_blocks(); ++r) {
+    int32_t in, out, len;
+    fmt::unet::res_channels(d, r, &in, &out, &len);
+    film += 2u * uint32_t(out);
+  }
+  p->features = take(uint32_t(d.obs_horizon * d.cameras * d.keypoints) * (E + 8));
+  p->cond = take(4 * uint32_t(d.cond_dim()));
   p->stem = take((H / 2) * (W / 2) * uint32_t(d.stage_widths[0]));
   uint32_t largest = 0;
   for (int32_t s = 0; s < d.stages; ++s) {
@@ -42,33 +67,19 @@ bool arena_plan(const fmt::Dims& d, ArenaPlan* p) {
   p->probs = sc;               // int16 first: aligned
   p->scores = sc + 2 * L * L;
   p->dec = p->stem;            // the stem output is dead once the backbone has run
-  p->features = take(uint32_t(d.obs_horizon * d.cameras * d.keypoints) * (E + 8));
-  const uint32_t Ta = uint32_t(d.action_horizon), Da = uint32_t(d.action_dim);
   p->x = take(2 * Ta * Da);
   p->eps = take(2 * Ta * Da);
   take(2 * Ta * Da);  // x0 of the formula: the DDIM update runs in place
-  uint32_t skips = 0, widest = 0, film = 0;
-  for (int32_t l = 0; l < d.unet_levels; ++l) {
-    skips += (Ta >> l) * uint32_t(d.down_dims[l]);
-    const uint32_t w = (Ta >> l) * 2u * uint32_t(d.down_dims[l]);
-    if (w > widest) widest = w;
-  }
-  for (int32_t r = 0; r < d.res_blocks(); ++r) {
-    int32_t in, out, len;
-    fmt::unet::res_channels(d, r, &in, &out, &len);
-    film += 2u * uint32_t(out);
-  }
   p->skips = take(skips);
   for (int i = 0; i < 6; ++i) p->work[i] = take(widest);
   p->film = take(4 * film);
   p->scratch = take(4 * widest);
-  p->cond = take(4 * uint32_t(d.cond_dim()));
   p->end = o;
   // What this plan assumes beyond dims_valid (docs/model-format.md, Target notes):
   if (L > 256) return false;                       // pv_s16_s8's exact int32 sum
   if (K > L) return false;                         // decoder scores fit the [L][L] buffers
   if (10 * K * E > fmt::round16((H / 2) * (W / 2) * uint32_t(d.stage_widths[0]))) return false;
-  if (H * W * 3 > p->features - p->act[0]) return false;  // the staged int8 image
+  if (H * W * 3 > p->end - p->act[0]) return false;  // the staged int8 image
   return true;
 }
 
@@ -106,10 +117,8 @@ bool params_ok(const Model& m, uint32_t id, uint32_t count) {
   const int32_t* v = reinterpret_cast<const int32_t*>(data);
   auto has = [&](uint32_t r) { return section(m, fmt::section_id(comp, layer, r)) != nullptr; };
   auto bias64 = [&]() {
-    const uint8_t* t = m.blob + fmt::kHeaderBytes;
-    for (uint32_t i = 0; i < m.section_count; ++i)
-      if (le::read_u32(t + 16 * i) == fmt::section_id(comp, layer, fmt::kBias)) return le::read_u32(t + 16 * i + 4) == fmt::kI64;
-    return false;
+    const uint8_t* e = entry(m, fmt::section_id(comp, layer, fmt::kBias));
+    return e != nullptr && le::read_u32(e + 4) == fmt::kI64;
   };
   if (comp == fmt::kGlobal && layer == fmt::glob::kDdim && role == fmt::kTable) {
     const int64_t* c = reinterpret_cast<const int64_t*>(data);

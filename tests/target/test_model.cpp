@@ -117,7 +117,7 @@ void test_loader_statuses() {
   auto sec_off = [&](uint32_t id) {
     for (uint32_t i = 0; i < ok.section_count; ++i)
       if (le::read_u32(g_blob + e0 + 16 * i) == id) return le::read_u32(g_blob + e0 + 16 * i + 8);
-    return 0u;
+    return uint32_t(0);
   };
   const uint32_t stem = fmt::enc::kStem;
   DPGA_CHECK_EQ(edited(sec_off(fmt::section_id(1, stem, fmt::kMult)), (1u << 30) - 1, true), kErrBlobMalformed);
