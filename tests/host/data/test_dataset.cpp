@@ -49,8 +49,8 @@ Episode annotated_episode(uint64_t seed = 7, int steps = 12) {
 
 // Bitwise equality (NaN truth of a point behind a camera compares equal to itself).
 bool same_bits(const RowMatrixXd& a, const RowMatrixXd& b) {
-  return a.rows() == b.rows() && a.cols() == b.cols() &&
-         std::memcmp(a.data(), b.data(), sizeof(double) * static_cast<size_t>(a.size())) == 0;
+  return a.rows() == b.rows() && a.cols() == b.cols() && (a.size() == 0 ||
+         std::memcmp(a.data(), b.data(), sizeof(double) * static_cast<size_t>(a.size())) == 0);
 }
 
 void expect_same_episode(const Episode& a, const Episode& b) {
