@@ -13,7 +13,7 @@
 namespace dpga::quant {
 
 namespace {
-constexpr char kGoldenMagic[8] = {'D', 'P', 'G', 'A', 'G', 'L', 'D', '1'};
+constexpr char kGoldenMagic[8] = {'D', 'G', 'O', 'L', 'D', 'E', 'N', '1'};
 
 template <typename T>
 GoldenArray arr(uint32_t dtype, const std::vector<T>& v) {

@@ -3,7 +3,7 @@
 // every intermediate of the integer reference for a model blob, so the target library can be
 // checked bit for bit without the host.
 //
-// File: "DPGAGLD1" | u32 record count | records: u16 name length | name | u32 dtype (fmt::DType)
+// File: "DGOLDEN1" | u32 record count | records: u16 name length | name | u32 dtype (fmt::DType)
 //       | u32 element count | elements (little-endian) | ... | u32 CRC-32 of everything before.
 #include <cstdint>
 #include <map>

@@ -195,17 +195,17 @@ std::vector<uint8_t> serialize_blob(const QuantizedModel& m) {
 
 QuantizedModel parse_blob(const uint8_t* data, size_t size) {
   if (size < 16) fail(BlobErrorKind::kTruncated, "shorter than 16 bytes");
+  if (le::read_u32(data + fmt::off::kMagic) != fmt::kMagic) fail(BlobErrorKind::kBadMagic, "bad magic (not a .dpga model)");
+  const uint32_t version = le::read_u32(data + fmt::off::kVersion);
+  if (version != fmt::kVersion)
+    fail(BlobErrorKind::kBadVersion, "format version " + std::to_string(version) + ", this build reads " +
+                                         std::to_string(fmt::kVersion));
   const uint32_t total = le::read_u32(data + fmt::off::kBlobBytes);
   if (size < total) fail(BlobErrorKind::kTruncated, "truncated: " + std::to_string(size) + " of " + std::to_string(total) + " bytes");
   if (total < fmt::kHeaderBytes) fail(BlobErrorKind::kTruncated, "shorter than its header");
   const uint32_t count = le::read_u32(data + fmt::off::kSectionCount);
   if (uint64_t(count) * fmt::kSectionEntryBytes + fmt::kHeaderBytes > total)
     fail(BlobErrorKind::kTruncated, "shorter than its section table");
-  if (le::read_u32(data + fmt::off::kMagic) != fmt::kMagic) fail(BlobErrorKind::kBadMagic, "bad magic (not a .dpga model)");
-  const uint32_t version = le::read_u32(data + fmt::off::kVersion);
-  if (version != fmt::kVersion)
-    fail(BlobErrorKind::kBadVersion, "format version " + std::to_string(version) + ", this build reads " +
-                                         std::to_string(fmt::kVersion));
   const uint32_t crc = crc32(data + fmt::kCrcStart, total - fmt::kCrcStart);
   if (crc != le::read_u32(data + fmt::off::kCrc)) fail(BlobErrorKind::kCrcMismatch, "CRC mismatch (corrupted)");
   if (le::read_u32(data + fmt::off::kHeaderBytes) != fmt::kHeaderBytes) fail(BlobErrorKind::kMalformed, "bad header size");
