@@ -8,6 +8,7 @@
 #include "dpga/dpga.h"
 #include "dpga_example_scene.h"
 #include "dpga_port.h"
+#include "random_model.h"  // tests/target: random-weight blob of given sizes (until models/ has m7)
 
 namespace {
 
@@ -19,6 +20,9 @@ int8_t g_act_in[32 * 24 * 16];
 int8_t g_act_out[32 * 24 * 32];
 int8_t g_weights[32 * 3 * 3 * 16];
 int32_t g_mult[32], g_shift[32];
+alignas(16) uint8_t g_blob[2000 * 1024];
+alignas(16) uint8_t g_arena[160 * 1024];
+uint8_t g_policy_trackers[64 * 1024];
 
 void print(const char* s) {
   size_t n = 0;
@@ -115,6 +119,33 @@ int main() {
   t0 = dpga_port_ticks();
   dpga::kernels::conv2d_s8(g_act_in, 0, d, g_weights, nullptr, rq, g_act_out);
   report("conv2d_s8 32x24x16->32 3x3 (3538944 MACs)", dpga_port_ticks() - t0, milli_ipt);
+
+  // One m7 policy step (encoder on the new frame + 8 DDIM steps over the U-Net), random weights
+  // of the m7 sizes: the count does not depend on the weight values.
+  const dpga::fmt::Dims m7 = dpga::test::m7_dims();
+  const uint32_t blob_bytes = dpga::test::build_random_blob(m7, 1, g_blob, sizeof g_blob);
+  dpga::Model model;
+  dpga::Policy policy;
+  if (blob_bytes == 0 || dpga::model_init(&model, g_blob, blob_bytes, g_arena, sizeof g_arena) != dpga::kOk ||
+      dpga::policy_init(&policy, &model, g_policy_trackers, sizeof g_policy_trackers) != dpga::kOk) {
+    print("FAIL: m7 model init\n");
+    return 1;
+  }
+  print("m7 blob bytes ");
+  print_u64(blob_bytes);
+  print(", arena bytes ");
+  print_u64(dpga::fmt::arena_bytes(m7));
+  print("\n");
+  int32_t state[7] = {0, 1 << 14, -(1 << 14), 1 << 15, 0, -(1 << 15), 1 << 16};
+  int32_t actions[16 * 7];
+  const uint8_t* frames[1] = {g_rgb};
+  dpga::PolicyOutput out{};
+  out.actions = actions;
+  for (int32_t step = 0; step < 2; ++step) {
+    t0 = dpga_port_ticks();
+    dpga::policy_step(&policy, dpga::PolicyInput{frames, state, 7u + uint64_t(step)}, &out);
+    report(step == 0 ? "policy_step m7 (first after reset)" : "policy_step m7", dpga_port_ticks() - t0, milli_ipt);
+  }
 
   // Budget check (instructions, only where they are measured): a tracker step <= 4 M.
   if (milli_ipt != 0 && worst * milli_ipt / 1000u > 4000000u) {

@@ -109,9 +109,10 @@ namespace {
 bool mult_ok(int32_t m) { return m == 0 || m >= (1 << 30); }  // int32 can't reach 2^31
 bool shift_ok(int32_t s, int32_t hi) { return s >= -31 && s <= hi; }
 bool range_ok(int32_t lo, int32_t hi, int32_t tmin, int32_t tmax) { return lo <= hi && lo >= tmin && hi <= tmax; }
+bool zp8(int32_t z) { return z >= -128 && z <= 127; }
 
 // Section 5 ranges of one section (entry already structurally valid).
-bool params_ok(const Model& m, uint32_t id, uint32_t count) {
+bool params_ok(const Model& m, uint32_t id, uint32_t dtype, uint32_t count) {
   const uint32_t role = id & 15u, layer = (id >> 4) & 0xFFFu, comp = id >> 16;
   const uint8_t* data = section(m, id);
   const int32_t* v = reinterpret_cast<const int32_t*>(data);
@@ -127,6 +128,18 @@ bool params_ok(const Model& m, uint32_t id, uint32_t count) {
       if (c[i] <= -lim || c[i] >= lim) return false;
     return true;
   }
+  if (role == fmt::kBias) {  // keeps every int32 accumulator exact (Target notes)
+    if (dtype == fmt::kI64) {
+      const int64_t* b = reinterpret_cast<const int64_t*>(data);
+      for (uint32_t i = 0; i < count; ++i)
+        if (b[i] <= -(int64_t(1) << 47) || b[i] >= (int64_t(1) << 47)) return false;
+    } else {
+      for (uint32_t i = 0; i < count; ++i)
+        if (v[i] <= -(1 << 30) || v[i] >= (1 << 30)) return false;
+    }
+    return true;
+  }
+  if (role == fmt::kTable && dtype == fmt::kU16) return reinterpret_cast<const uint16_t*>(data)[0] != 0;  // softmax sum > 0
   if (role == fmt::kMult) {
     for (uint32_t i = 0; i < count; ++i)
       if (!mult_ok(v[i])) return false;
@@ -140,22 +153,32 @@ bool params_ok(const Model& m, uint32_t id, uint32_t count) {
   }
   if (role != fmt::kParams) return true;
   if (comp == fmt::kGlobal) {
-    if (layer == fmt::glob::kStateCond || layer == fmt::glob::kCoordCond) return mult_ok(v[0]) && shift_ok(v[1], 30);
+    if (layer == fmt::glob::kStateCond || layer == fmt::glob::kCoordCond)
+      return mult_ok(v[0]) && shift_ok(v[1], 30) && zp8(v[2]);
+    if (layer == fmt::glob::kMishCond) return zp8(v[0]);
     return true;
   }
   switch (count) {
     case fmt::kConvParams:  // conv / linear (bias present), film (table), pv
       if (has(fmt::kBias)) {
         const bool s16_out = comp == fmt::kUnet && layer == fmt::unet::tail_base(m.dims) + fmt::unet::kEpsConv;
-        return s16_out ? range_ok(v[2], v[3], -32768, 32767) : range_ok(v[2], v[3], -128, 127);
+        return zp8(v[0]) && (s16_out ? range_ok(v[2], v[3], -32768, 32767) && v[1] >= -32768 && v[1] <= 32767
+                                     : range_ok(v[2], v[3], -128, 127) && zp8(v[1]));
       }
-      return mult_ok(v[1]) && shift_ok(v[2], 30);
+      return zp8(v[0]) && mult_ok(v[1]) && shift_ok(v[2], 30) && zp8(v[3]);
     case fmt::kAddParams:
-      return mult_ok(v[1]) && shift_ok(v[2], 30) && mult_ok(v[4]) && shift_ok(v[5], 30) && v[6] >= 0 && v[6] <= 24 &&
-             mult_ok(v[7]) && shift_ok(v[8], 30) && range_ok(v[10], v[11], -128, 127);
-    case fmt::kNormParams: return range_ok(v[4], v[5], -128, 127);
-    case fmt::kScoresParams: return mult_ok(v[2]) && shift_ok(v[3], 30);
-    case fmt::kConcatParams: return mult_ok(v[1]) && shift_ok(v[2], 30) && mult_ok(v[4]) && shift_ok(v[5], 30);
+      return zp8(v[0]) && mult_ok(v[1]) && shift_ok(v[2], 30) && zp8(v[3]) && mult_ok(v[4]) && shift_ok(v[5], 30) &&
+             v[6] >= 0 && v[6] <= 24 && mult_ok(v[7]) && shift_ok(v[8], 30) && zp8(v[9]) &&
+             range_ok(v[10], v[11], -128, 127);
+    case fmt::kNormParams: {
+      const int64_t eps = int64_t((uint64_t(uint32_t(v[2])) << 32) | uint32_t(v[1]));
+      return zp8(v[0]) && eps >= 0 && eps < (int64_t(1) << 48) && zp8(v[3]) && range_ok(v[4], v[5], -128, 127);
+    }
+    case fmt::kScoresParams: return zp8(v[0]) && zp8(v[1]) && mult_ok(v[2]) && shift_ok(v[3], 30) && zp8(v[4]);
+    case fmt::kConcatParams:
+      return zp8(v[0]) && mult_ok(v[1]) && shift_ok(v[2], 30) && zp8(v[3]) && mult_ok(v[4]) && shift_ok(v[5], 30) &&
+             zp8(v[6]);
+    case fmt::kHeadParams: return zp8(v[0]);  // head in_zp, override zp_f
     default: return true;
   }
 }
@@ -219,8 +242,8 @@ Status model_init(Model* model, const uint8_t* blob, size_t size, uint8_t* arena
   m.arena = arena;
   m.arena_size = arena_size;
   m.magic = 0;
-  fmt::for_each_section(dims, [&](uint32_t id, uint32_t, uint32_t n) {
-    if (ok && !detail::params_ok(m, id, n)) ok = false;
+  fmt::for_each_section(dims, [&](uint32_t id, uint32_t dtype, uint32_t n) {
+    if (ok && !detail::params_ok(m, id, dtype, n)) ok = false;
   });
   if (!ok) return kErrBlobMalformed;
   if (arena_size < fmt::arena_bytes(dims)) return kErrBufferTooSmall;

@@ -31,6 +31,20 @@ inline fmt::Dims tiny_dims(int32_t variant) {
   return d;
 }
 
+// The m7 sizes (models/configs/m7.json), for footprint and speed figures.
+inline fmt::Dims m7_dims() {
+  fmt::Dims d;
+  memset(&d, 0, sizeof d);
+  d.variant = fmt::kVariantDefault; d.cameras = 1; d.image_width = 128; d.image_height = 96; d.keypoints = 2;
+  d.obs_horizon = 2; d.action_horizon = 16; d.action_execute = 8; d.state_dim = 7; d.action_dim = 7;
+  d.stages = 3; d.stage_widths[0] = 16; d.stage_widths[1] = 32; d.stage_widths[2] = 64; d.blocks_per_stage = 2;
+  d.d_model = 64; d.heads = 4; d.ffn_dim = 128; d.encoder_layers = 2; d.decoder_layers = 2;
+  d.unet_levels = 3; d.down_dims[0] = 32; d.down_dims[1] = 64; d.down_dims[2] = 128; d.kernel_size = 5;
+  d.groups = 8; d.step_embed_dim = 64; d.ddim_steps = 8; d.train_steps = 100;
+  for (int i = 0; i < 8; ++i) d.ddim_timesteps[i] = 84 - 12 * i;
+  return d;
+}
+
 class Rng {
  public:
   explicit Rng(uint64_t seed) : seed_(seed) {}
