@@ -26,6 +26,7 @@ endfunction()
 
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/example_firmware.cpp)
   dpga_target_executable(dpga_example_firmware SOURCES example_firmware.cpp)
+  target_include_directories(dpga_example_firmware PRIVATE ${DPGA_ROOT}/tests/target)
 endif()
 # Benchmark: on Cortex-M run with -icount shift=0 so ticks count instructions (docs/target.md).
 dpga_target_executable(dpga_bench_firmware SOURCES bench_firmware.cpp)

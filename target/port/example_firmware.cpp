@@ -2,8 +2,11 @@
 // Today: RGB camera frame -> gray -> tracker update of the two keypoints (one moving, one static
 // in the DP-GA sense) -> the sampler's initial noise for a 16 x 7 action chunk from the caller's
 // seed. It prints one hash of everything it produced; the hash must equal the host's.
-// When the model lands (models/m7.dpga) the policy step (encoder -> override merge -> DDIM) is
-// wired in here and folded into the same hash.
+// Then the policy step (tracker -> encoder -> override merge -> DDIM) on a model of the m7 sizes,
+// two control periods with the first-frame clicks, folded into the same hash. Until the
+// quantizer's trained m7 header is committed under models/, the model is a random-weight blob of
+// the m7 layout built at start-up (tests/target/random_model.h); swap in the generated header
+// (`alignas(16) const uint8_t NAME[]`, NAME_BYTES, NAME_ARENA_BYTES) to run the real policy.
 #include <stdint.h>
 
 #include "dpga/dpga.h"
@@ -12,6 +15,7 @@
 #include "dpga_shared/crc32.h"
 #include "dpga_shared/gaussian.h"
 #include "dpga_shared/little_endian.h"
+#include "random_model.h"
 
 namespace {
 
@@ -19,11 +23,14 @@ constexpr int32_t kWidth = 128, kHeight = 96;  // the m7 camera
 constexpr int32_t kSteps = 4;
 constexpr uint64_t kSeed = 2026;
 // CRC32 of the run on x86-64 (build/tgt-host/target/port/dpga_example_firmware prints it).
-constexpr uint32_t kExpectedHash = 0x5fe51be8u;
+constexpr uint32_t kExpectedHash = 0x1d880293u;
 
 uint8_t g_rgb[kWidth * kHeight * 3];
 uint8_t g_gray[kWidth * kHeight];
 uint8_t g_tracker_state[48 * 1024];
+alignas(16) uint8_t g_model_blob[2000 * 1024];
+alignas(16) uint8_t g_arena[160 * 1024];
+uint8_t g_policy_buffer[64 * 1024];
 
 void print(const char* s) {
   size_t n = 0;
@@ -87,6 +94,39 @@ int main() {
     }
     for (int i = 0; i < 16 * 7; ++i) dpga::le::write_i16(bytes + 18 + 2 * i, noise[i]);
     hash = dpga::crc32_update(hash, bytes, sizeof bytes);
+  }
+  // The policy: clicks on the first frame (keypoint 0 dynamic, keypoint 1 static).
+  const dpga::fmt::Dims dims = dpga::test::m7_dims();
+  const uint32_t blob_bytes = dpga::test::build_random_blob(dims, 2026, g_model_blob, sizeof g_model_blob);
+  dpga::Model model;
+  dpga::Policy policy;
+  if (blob_bytes == 0 || dpga::model_init(&model, g_model_blob, blob_bytes, g_arena, sizeof g_arena) != dpga::kOk ||
+      dpga::policy_init(&policy, &model, g_policy_buffer, sizeof g_policy_buffer) != dpga::kOk) {
+    print("firmware: model / policy init failed\n");
+    return 1;
+  }
+  const dpga::KeypointOverride clicks[2] = {{0, 0, {50 << 16, 40 << 16}}, {0, 1, {90 << 16, 60 << 16}}};
+  dpga::policy_reset(&policy, clicks, 2);
+  int32_t state[7] = {0, 1 << 14, -(1 << 14), 1 << 15, 0, -(1 << 15), 1 << 16};
+  for (int32_t step = 0; step < 2; ++step) {
+    capture_rgb(160 * step, 90 * step);
+    const uint8_t* frames[1] = {g_rgb};
+    int32_t actions[16 * 7], kp_px[4];
+    uint8_t status[2];
+    dpga::TrackPoint tracked[2];
+    dpga::PolicyOutput out{};
+    out.actions = actions;
+    out.keypoints_px = kp_px;
+    out.track_status = status;
+    out.tracked_px = tracked;
+    if (dpga::policy_step(&policy, dpga::PolicyInput{frames, state, kSeed + uint64_t(step)}, &out) != dpga::kOk) {
+      print("firmware: policy_step failed\n");
+      return 1;
+    }
+    hash = dpga::crc32_update(hash, actions, sizeof actions);
+    hash = dpga::crc32_update(hash, kp_px, sizeof kp_px);
+    hash = dpga::crc32_update(hash, tracked, sizeof tracked);
+    hash = dpga::crc32_update(hash, status, sizeof status);
   }
   print("firmware hash ");
   print_hex(hash);
