@@ -112,7 +112,7 @@ void validate_parameters(const QuantizedModel& m) {
       if (v[10] > v[11] || v[10] < -128 || v[11] > 127) bad(id, "bad output clamp");
     } else if (v.size() == fmt::kNormParams && has(fmt::kGamma)) {
       if (v[4] > v[5] || v[4] < -128 || v[5] > 127) bad(id, "bad output clamp");
-      if (v[2] < 0 || v[2] >= (1 << 20)) bad(id, "epsilon out of range (0 <= eps_n2 < 2^52)");
+      if (v[2] < 0 || v[2] >= (1 << 16)) bad(id, "epsilon out of range (0 <= eps_n2 < 2^48)");
     } else if (v.size() == fmt::kScoresParams) {
       ms(id, v[2], v[3], 30);
     } else if (v.size() == fmt::kPVParams && !has(fmt::kWeights)) {

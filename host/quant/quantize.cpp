@@ -252,7 +252,7 @@ struct Ctx {
       for (int c = 0; c < C; ++c) gmax = std::max(gmax, std::fabs(double(gamma.value[c])));
       const double sg = gmax > 0 ? gmax / 16383.0 : 1.0;
       const double n = double(len) * cg;
-      const int64_t eps_n2 = round_clamp(eps / (x.q.s * x.q.s) * n * n, 0, int64_t{1} << 62);
+      const int64_t eps_n2 = round_clamp(eps / (x.q.s * x.q.s) * n * n, 0, (int64_t{1} << 48) - 1);  // loader bound
       auto& P = S(comp, layer, fmt::kParams);
       P = {x.q.zp, static_cast<int64_t>(static_cast<int32_t>(static_cast<uint32_t>(eps_n2 & 0xFFFFFFFF))),
            static_cast<int64_t>(static_cast<int32_t>(static_cast<uint32_t>(eps_n2 >> 32))), o.q.zp, -128, 127};
