@@ -1,0 +1,219 @@
+#include "eval/report.h"
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <map>
+#include <set>
+#include <sstream>
+
+#include "sim/conditions.h"
+#include "util/error.h"
+#include "util/plot.h"
+
+namespace dpga::eval {
+
+const std::vector<std::string> kTableConditions = {"id", "pos-ood", "app-ood", "pos-app-ood"};
+
+namespace {
+const char* kHeader =
+    "label,model,kind,variant,training_seed,task,condition,world_idx,rollout,correction,success,steps,"
+    "lost_track_frames,wall_s";
+
+std::vector<std::string> split(const std::string& s, char sep) {
+  std::vector<std::string> out;
+  std::string cur;
+  for (char c : s) {
+    if (c == sep) {
+      out.push_back(cur);
+      cur.clear();
+    } else {
+      cur += c;
+    }
+  }
+  out.push_back(cur);
+  return out;
+}
+
+std::string clean(const std::string& s) {
+  std::string r = s;
+  for (char& c : r)
+    if (c == ',' || c == '\n' || c == '\r') c = '_';
+  return r;
+}
+}  // namespace
+
+std::vector<CsvRow> to_rows(const std::vector<RolloutResult>& results, const std::string& label) {
+  std::vector<CsvRow> rows;
+  for (const RolloutResult& r : results) {
+    CsvRow c;
+    c.label = label;
+    c.model = r.policy_path;
+    c.kind = r.kind;
+    c.variant = r.variant;
+    c.task = r.spec.task;
+    c.condition = sim::condition_name(r.spec.condition);
+    c.correction = r.correction;
+    c.training_seed = r.training_seed;
+    c.world_idx = r.spec.world_idx;
+    c.rollout = r.spec.rollout_index;
+    c.steps = r.steps;
+    c.lost_track_frames = r.lost_track_frames;
+    c.success = r.success;
+    c.wall_s = r.wall_s;
+    rows.push_back(c);
+  }
+  return rows;
+}
+
+std::string format_csv(const std::vector<CsvRow>& rows) {
+  std::ostringstream o;
+  o << kHeader << "\n";
+  for (const CsvRow& r : rows) {
+    char wall[32];
+    std::snprintf(wall, sizeof wall, "%.3f", r.wall_s);
+    o << clean(r.label) << ',' << clean(r.model) << ',' << r.kind << ',' << r.variant << ',' << r.training_seed << ','
+      << r.task << ',' << r.condition << ',' << r.world_idx << ',' << r.rollout << ',' << r.correction << ','
+      << (r.success ? 1 : 0) << ',' << r.steps << ',' << r.lost_track_frames << ',' << wall << "\n";
+  }
+  return o.str();
+}
+
+std::vector<CsvRow> parse_csv(const std::string& text, const std::string& origin) {
+  std::istringstream in(text);
+  std::string line;
+  require(static_cast<bool>(std::getline(in, line)) && line == kHeader, origin + ": not a dpga eval CSV (header)");
+  std::vector<CsvRow> rows;
+  int n = 1;
+  while (std::getline(in, line)) {
+    ++n;
+    if (line.empty()) continue;
+    const auto f = split(line, ',');
+    require(f.size() == 14, origin + ":" + std::to_string(n) + ": expected 14 fields, got " + std::to_string(f.size()));
+    CsvRow r;
+    try {
+      r.label = f[0];
+      r.model = f[1];
+      r.kind = f[2];
+      r.variant = f[3];
+      r.training_seed = std::stoull(f[4]);
+      r.task = f[5];
+      r.condition = f[6];
+      r.world_idx = std::stoi(f[7]);
+      r.rollout = std::stoi(f[8]);
+      r.correction = f[9];
+      r.success = std::stoi(f[10]) != 0;
+      r.steps = std::stoi(f[11]);
+      r.lost_track_frames = std::stoi(f[12]);
+      r.wall_s = std::stod(f[13]);
+    } catch (const std::exception&) {
+      throw Error(origin + ":" + std::to_string(n) + ": malformed number");
+    }
+    rows.push_back(r);
+  }
+  return rows;
+}
+
+std::vector<CsvRow> read_csv(const std::string& path) {
+  std::ifstream f(path);
+  require(static_cast<bool>(f), "cannot read " + path);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return parse_csv(ss.str(), path);
+}
+
+std::vector<TableRow> summarize(const std::vector<CsvRow>& rows) {
+  struct Acc {
+    TableRow row;
+    std::vector<std::string> models;
+    std::map<std::string, std::map<std::string, std::pair<int, int>>> per;  // model -> cond -> (ok, n)
+  };
+  std::vector<Acc> groups;
+  for (const CsvRow& r : rows) {
+    Acc* g = nullptr;
+    for (Acc& a : groups)
+      if (a.row.label == r.label && a.row.variant == r.variant && a.row.kind == r.kind &&
+          a.row.correction == r.correction)
+        g = &a;
+    if (!g) {
+      groups.push_back({});
+      g = &groups.back();
+      g->row.label = r.label;
+      g->row.variant = r.variant;
+      g->row.kind = r.kind;
+      g->row.correction = r.correction;
+    }
+    if (std::find(g->models.begin(), g->models.end(), r.model) == g->models.end()) g->models.push_back(r.model);
+    auto& cell = g->per[r.model][r.condition];
+    cell.first += r.success ? 1 : 0;
+    cell.second += 1;
+  }
+  std::vector<TableRow> out;
+  for (Acc& a : groups) {
+    TableRow t = a.row;
+    t.seeds = static_cast<int>(a.models.size());
+    for (const std::string& c : kTableConditions) {
+      std::vector<double> rates;
+      int n = 0;
+      for (const std::string& m : a.models) {
+        auto it = a.per[m].find(c);
+        if (it == a.per[m].end() || it->second.second == 0) continue;
+        rates.push_back(100.0 * it->second.first / it->second.second);
+        n += it->second.second;
+      }
+      double mean = NAN, sd = NAN;
+      if (!rates.empty()) {
+        mean = 0;
+        for (double x : rates) mean += x;
+        mean /= rates.size();
+        sd = 0;
+        if (rates.size() > 1) {
+          for (double x : rates) sd += (x - mean) * (x - mean);
+          sd = std::sqrt(sd / (rates.size() - 1));
+        }
+      }
+      t.mean.push_back(mean);
+      t.stddev.push_back(sd);
+      t.rollouts.push_back(n);
+    }
+    out.push_back(t);
+  }
+  return out;
+}
+
+std::string format_table(const std::vector<TableRow>& table, const std::string& task) {
+  std::ostringstream o;
+  o << "Task: " << task << " (success rate %, mean ± std over training seeds)\n\n";
+  o << "| Policy | Variant | Model | Correction | Seeds | ID | Pos-OOD | App-OOD | Pos+App-OOD |\n";
+  o << "|---|---|---|---|---|---|---|---|---|\n";
+  for (const TableRow& t : table) {
+    o << "| " << t.label << " | " << t.variant << " | " << t.kind << " | " << t.correction << " | " << t.seeds << " |";
+    for (size_t c = 0; c < t.mean.size(); ++c) {
+      char buf[64];
+      if (std::isnan(t.mean[c]))
+        std::snprintf(buf, sizeof buf, " - |");
+      else
+        std::snprintf(buf, sizeof buf, " %.1f ± %.1f (n=%d) |", t.mean[c], t.stddev[c], t.rollouts[c]);
+      o << buf;
+    }
+    o << "\n";
+  }
+  return o.str();
+}
+
+void write_chart(const std::string& path, const std::vector<TableRow>& table, const std::string& task) {
+  plot::BarChart ch;
+  ch.title = "Success rate, " + task;
+  ch.y_label = "success %";
+  ch.categories = {"ID", "Pos-OOD", "App-OOD", "Pos+App-OOD"};
+  ch.y_max = 100;
+  for (const TableRow& t : table) {
+    ch.series_labels.push_back(t.label + " " + t.variant + " " + t.kind + " " + t.correction);
+    std::vector<double> v;
+    for (double m : t.mean) v.push_back(std::isnan(m) ? 0.0 : m);
+    ch.values.push_back(v);
+  }
+  plot::write_png(path, ch);
+}
+
+}  // namespace dpga::eval

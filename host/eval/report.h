@@ -1,0 +1,44 @@
+#pragma once
+// Evaluation reports: the CSV of every rollout, the paper-format markdown table (Table I: rows
+// policy / variant / correction, columns ID, Pos-OOD, App-OOD, Pos+App-OOD as mean +- std of the
+// success rate over training seeds), and a PNG bar chart. `dpga eval --report` rebuilds the table
+// from CSVs, so long runs can be merged.
+#include <string>
+#include <vector>
+
+#include "eval/rollout.h"
+
+namespace dpga::eval {
+
+struct CsvRow {
+  std::string label;      // the table's "Policy" column (e.g. "DP-GA", "DP")
+  std::string model;      // checkpoint / blob path (one per training seed)
+  std::string kind, variant, task, condition, correction;
+  uint64_t training_seed = 0;
+  int world_idx = 0, rollout = 0, steps = 0, lost_track_frames = 0;
+  bool success = false;
+  double wall_s = 0;
+};
+
+std::vector<CsvRow> to_rows(const std::vector<RolloutResult>& results, const std::string& label);
+// Columns: label,model,kind,variant,training_seed,task,condition,world_idx,rollout,correction,
+// success,steps,lost_track_frames,wall_s (wall_s is the only column that varies run to run).
+std::string format_csv(const std::vector<CsvRow>& rows);
+std::vector<CsvRow> parse_csv(const std::string& text, const std::string& origin);  // throws
+std::vector<CsvRow> read_csv(const std::string& path);
+
+struct TableRow {
+  std::string label, variant, kind, correction;
+  std::vector<double> mean, stddev;  // per condition of kTableConditions, percent; NaN = none
+  std::vector<int> rollouts;         // per condition
+  int seeds = 0;
+};
+extern const std::vector<std::string> kTableConditions;  // id, pos-ood, app-ood, pos-app-ood
+
+// Groups by (label, variant, kind, correction) in first-appearance order; per model (= training
+// seed) the success rate of each condition, then mean and sample std over the models.
+std::vector<TableRow> summarize(const std::vector<CsvRow>& rows);
+std::string format_table(const std::vector<TableRow>& table, const std::string& task);
+void write_chart(const std::string& path, const std::vector<TableRow>& table, const std::string& task);
+
+}  // namespace dpga::eval

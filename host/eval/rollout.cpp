@@ -1,0 +1,305 @@
+// Closed-loop rollouts: the loop, first-frame overrides, seeds, the thread pool.
+#include "eval/rollout.h"
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <memory>
+#include <mutex>
+#include <thread>
+
+#include "eval/video_overlay.h"
+#include "sim/env.h"
+#include "util/error.h"
+
+namespace dpga::eval {
+
+namespace {
+
+uint64_t splitmix(uint64_t x) {
+  x += 0x9E3779B97F4A7C15ull;
+  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
+  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
+  return x ^ (x >> 31);
+}
+
+uint64_t mix(uint64_t a, uint64_t b) { return splitmix(a ^ splitmix(b)); }
+
+// Portable Gaussian (Box-Muller on splitmix draws): the same numbers with every libstdc++.
+struct Gauss {
+  uint64_t state;
+  double uniform() {
+    state = splitmix(state);
+    return ((state >> 11) + 0.5) * (1.0 / 9007199254740992.0);
+  }
+  double next() {
+    const double u1 = uniform(), u2 = uniform();
+    return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * M_PI * u2);
+  }
+};
+
+std::vector<std::vector<double>> truth_pixels(const sim::Env& env) {
+  const std::vector<Eigen::Vector3d> kw = env.keypoints_world();
+  std::vector<std::vector<double>> out;
+  for (const sim::Camera& cam : env.cameras()) {
+    std::vector<double> px;
+    for (const Eigen::Vector3d& p : kw) {
+      Eigen::Vector2d uv(-1, -1);
+      cam.project(p, uv);
+      px.push_back(uv.x());
+      px.push_back(uv.y());
+    }
+    out.push_back(std::move(px));
+  }
+  return out;
+}
+
+}  // namespace
+
+Correction parse_correction(const std::string& s) {
+  if (s == "none") return Correction::kNone;
+  if (s == "oracle") return Correction::kOracle;
+  if (s == "interactive") return Correction::kInteractive;
+  throw Error("unknown correction '" + s + "' (none, oracle, interactive)");
+}
+
+std::string correction_name(Correction c) {
+  switch (c) {
+    case Correction::kNone: return "none";
+    case Correction::kOracle: return "oracle";
+    case Correction::kInteractive: return "interactive";
+  }
+  return "?";
+}
+
+OverrideSelection parse_override(const std::string& spec, const std::vector<std::string>& names,
+                                 const std::vector<uint8_t>& dynamic, const std::vector<std::string>& cameras) {
+  OverrideSelection sel;
+  size_t start = 0;
+  while (start <= spec.size()) {
+    size_t comma = spec.find(',', start);
+    if (comma == std::string::npos) comma = spec.size();
+    std::string item = spec.substr(start, comma - start);
+    start = comma + 1;
+    if (item.empty()) {
+      if (comma == spec.size()) break;
+      throw Error("empty item in --override '" + spec + "'");
+    }
+    int cam = -1;
+    const size_t at = item.find('@');
+    if (at != std::string::npos) {
+      const std::string cname = item.substr(at + 1);
+      item = item.substr(0, at);
+      for (size_t c = 0; c < cameras.size(); ++c)
+        if (cameras[c] == cname || cname == std::to_string(c)) cam = static_cast<int>(c);
+      if (cam < 0) throw Error("--override: the policy has no camera '" + cname + "'");
+    }
+    std::vector<int> ks;
+    if (item == "all" || item == "dynamic" || item == "static") {
+      for (size_t k = 0; k < names.size(); ++k)
+        if (item == "all" || (item == "dynamic") == (dynamic[k] != 0)) ks.push_back(static_cast<int>(k));
+    } else {
+      int found = -1;
+      for (size_t k = 0; k < names.size(); ++k)
+        if (names[k] == item) found = static_cast<int>(k);
+      if (found < 0 && !item.empty() && item.find_first_not_of("0123456789") == std::string::npos) {
+        const int idx = std::stoi(item);
+        if (idx < static_cast<int>(names.size())) found = idx;
+      }
+      if (found < 0) {
+        std::string list;
+        for (const auto& n : names) list += (list.empty() ? "" : ", ") + n;
+        throw Error("--override: no keypoint '" + item + "' (this task has " + list + ", or indices 0.." +
+                    std::to_string(names.size() - 1) + ")");
+      }
+      ks.push_back(found);
+    }
+    for (int k : ks) sel.items.emplace_back(cam, k);
+    if (comma == spec.size()) break;
+  }
+  return sel;
+}
+
+uint64_t env_seed(const RolloutSpec& s) {
+  return mix(mix(s.seed, static_cast<uint64_t>(s.condition) * 1000 + s.world_idx), 0x5EEDull + s.rollout_index);
+}
+uint64_t click_seed(const RolloutSpec& s) { return mix(env_seed(s), 0xC11Cull); }
+
+Overrides first_frame_overrides(const PolicyInfo& info, const std::vector<std::vector<double>>& truth_px,
+                                const std::vector<uint8_t>& dynamic, const RolloutOptions& o, uint64_t seed) {
+  const int C = static_cast<int>(info.cameras.size()), K = info.keypoints;
+  Overrides ov;
+  ov.px.assign(static_cast<size_t>(C * K * 2), 0.0);
+  ov.mask.assign(static_cast<size_t>(C * K), 0);
+  ov.dynamic = dynamic;
+  Gauss g{seed};
+  if (o.correction == Correction::kOracle) {
+    for (const auto& [cam, k] : o.selection.items)
+      for (int c = 0; c < C; ++c) {
+        if (cam >= 0 && cam != c) continue;
+        double u = truth_px[c][2 * k], v = truth_px[c][2 * k + 1];
+        const double nu = g.next(), nv = g.next();  // drawn even at sigma 0: same stream
+        u += o.click_noise_px * nu;
+        v += o.click_noise_px * nv;
+        // A person clicks inside the image: noisy clicks are clamped to it.
+        u = std::min(std::max(u, 0.0), info.width - 1.0);
+        v = std::min(std::max(v, 0.0), info.height - 1.0);
+        ov.px[2 * (c * K + k)] = u;
+        ov.px[2 * (c * K + k) + 1] = v;
+        ov.mask[c * K + k] = 1;
+      }
+  }
+  for (const Click& cl : o.clicks) {
+    require(cl.camera >= 0 && cl.camera < C && cl.keypoint >= 0 && cl.keypoint < K, "click: no such camera/keypoint");
+    require(std::isfinite(cl.u) && std::isfinite(cl.v) && cl.u >= 0 && cl.v >= 0 && cl.u <= info.width - 1 &&
+                cl.v <= info.height - 1,
+            "click (" + std::to_string(cl.u) + ", " + std::to_string(cl.v) + ") is outside the " +
+                std::to_string(info.width) + "x" + std::to_string(info.height) + " image");
+    ov.px[2 * (cl.camera * K + cl.keypoint)] = cl.u;
+    ov.px[2 * (cl.camera * K + cl.keypoint) + 1] = cl.v;
+    ov.mask[cl.camera * K + cl.keypoint] = 1;
+  }
+  return ov;
+}
+
+void check_policy_for_task(const PolicyInfo& info, const std::string& task) {
+  if (!info.task.empty())
+    require(info.task == task, info.path + " is a model for task '" + info.task + "', not '" + task + "'");
+  sim::EnvOptions eo;
+  eo.render = false;
+  sim::Env env(task, sim::Condition::Id, 0, 0, eo);
+  const int K = static_cast<int>(env.keypoints().size());
+  require(!info.predicts_keypoints || info.keypoints == K,
+          info.path + " has " + std::to_string(info.keypoints) + " keypoints per camera, task '" + task + "' has " +
+              std::to_string(K));
+  require(info.state_dim == sim::kStateDim && info.action_dim == sim::kStateDim,
+          info.path + ": state/action size " + std::to_string(info.state_dim) + "/" + std::to_string(info.action_dim) +
+              " does not match the arm's " + std::to_string(sim::kStateDim));
+  for (const std::string& c : info.cameras) sim::make_camera(c, info.width, info.height);  // throws if unknown
+}
+
+RolloutResult run_rollout(EvalPolicy& policy, const RolloutSpec& spec, const RolloutOptions& o) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const PolicyInfo& info = policy.info();
+  sim::EnvOptions eo;
+  eo.width = info.width;
+  eo.height = info.height;
+  eo.cameras = info.cameras;
+  sim::Env env(spec.task, spec.condition, spec.world_idx, env_seed(spec), eo);
+  sim::Observation obs = env.reset();
+  std::vector<std::string> names;
+  std::vector<uint8_t> dynamic;
+  for (const sim::KeypointSpec& k : env.keypoints()) {
+    names.push_back(k.name);
+    dynamic.push_back(k.dynamic ? 1 : 0);
+  }
+  auto frame_of = [&](const sim::Observation& ob) {
+    Frame f;
+    for (const auto& img : ob.rgb) f.rgb.push_back(img.data());
+    f.state.assign(ob.state.data(), ob.state.data() + ob.state.size());
+    return f;
+  };
+
+  RolloutOptions ro = o;
+  if (o.correction == Correction::kInteractive) {
+    const std::vector<double> pred = policy.predict_keypoints(frame_of(obs));
+    std::vector<Click> clicks = interactive_clicks(info, obs.rgb, pred, names);
+    ro.clicks.insert(ro.clicks.end(), clicks.begin(), clicks.end());
+  }
+  Overrides ov;
+  if (ro.correction != Correction::kNone || !ro.clicks.empty())
+    ov = first_frame_overrides(info, truth_pixels(env), dynamic, ro, click_seed(spec));
+  policy.reset(ov);
+  if (o.track_noise_px > 0) policy.set_keypoint_noise(o.track_noise_px, mix(click_seed(spec), 0x7EACull));
+
+  std::unique_ptr<OverlayVideo> video;
+  if (!o.video_path.empty()) video = std::make_unique<OverlayVideo>(o.video_path, info.width, info.height, o.video_scale);
+
+  const uint64_t noise_base = mix(env_seed(spec), 0xD1FFull);
+  int chunk = 0;
+  bool success = false;
+  Frame prev;
+  sim::Observation prev_obs;
+  bool have_prev = false;
+  while (!env.done() && !success) {
+    // The history frame (the control step before this one), then the chunk on the newest frame.
+    if (have_prev && info.action_execute > 1) policy.observe(frame_of(prev_obs));
+    StepResult r = policy.act(frame_of(obs), mix(noise_base, static_cast<uint64_t>(chunk++)));
+    if (video) video->add(obs.rgb[0], r.keypoints_px, r.override_px, r.override_on, info.keypoints);
+    const int n = std::min(info.action_execute, info.action_horizon);
+    for (int i = 0; i < n && !env.done(); ++i) {
+      sim::Action a;
+      for (int j = 0; j < sim::kStateDim; ++j) a[j] = r.actions[static_cast<size_t>(i) * info.action_dim + j];
+      prev_obs = obs;
+      have_prev = true;
+      obs = env.step(a);
+      if (env.success()) {
+        success = true;
+        break;
+      }
+      // Frames inside the chunk: tracked (the last one is observed into the history next loop).
+      if (i + 2 < n) {
+        policy.track(frame_of(obs));
+        if (video) video->add(obs.rgb[0], {}, {}, {}, info.keypoints);
+      }
+    }
+  }
+  if (video) video->finish();
+  RolloutResult res;
+  res.spec = spec;
+  res.policy_path = info.path;
+  res.kind = info.kind;
+  res.variant = info.variant;
+  res.correction = correction_name(o.correction);
+  res.training_seed = info.training_seed;
+  res.success = success || env.success();
+  res.steps = env.steps();
+  res.lost_track_frames = policy.lost_track_frames();
+  res.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return res;
+}
+
+std::vector<RolloutResult> run_rollouts(const std::vector<std::string>& paths, const std::vector<RolloutSpec>& specs,
+                                        const RolloutOptions& o, int threads,
+                                        const std::function<void(int, int)>& on_done) {
+  if (o.correction == Correction::kInteractive) threads = 1;  // one window at a time
+  threads = std::max(1, std::min<int>(threads, static_cast<int>(specs.size())));
+  std::vector<RolloutResult> results(specs.size());
+  std::atomic<size_t> next{0};
+  std::mutex mu;
+  int done = 0, ok = 0;
+  std::string first_error;
+  auto worker = [&] {
+    try {
+      std::vector<std::unique_ptr<EvalPolicy>> pol(paths.size());
+      for (;;) {
+        const size_t i = next.fetch_add(1);
+        if (i >= specs.size()) break;
+        const int p = specs[i].policy_index;
+        if (!pol[p]) pol[p] = load_policy(paths[p]);
+        RolloutOptions ro = o;
+        ro.video_path.clear();
+        if (!o.video_dir.empty() && specs[i].rollout_index == 0)
+          ro.video_path = o.video_dir + "/" + specs[i].task + "_p" + std::to_string(p) + "_" +
+                          sim::condition_name(specs[i].condition) + "_" + correction_name(o.correction) + ".avi";
+        results[i] = run_rollout(*pol[p], specs[i], ro);
+        std::lock_guard<std::mutex> lock(mu);
+        ++done;
+        ok += results[i].success ? 1 : 0;
+        if (on_done) on_done(done, ok);
+      }
+    } catch (const std::exception& e) {
+      std::lock_guard<std::mutex> lock(mu);
+      if (first_error.empty()) first_error = e.what();
+      next = specs.size();
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int t = 1; t < threads; ++t) pool.emplace_back(worker);
+  worker();
+  for (auto& t : pool) t.join();
+  if (!first_error.empty()) throw Error(first_error);
+  return results;
+}
+
+}  // namespace dpga::eval

@@ -1,0 +1,172 @@
+// EvalPolicy over a `.dpga` blob run through the target library (built for the host): the same
+// model_init / policy_reset / policy_step code that is cross-compiled for the controller board.
+#include <cmath>
+#include <cstring>
+
+#include "dpga/dpga.h"
+#include "eval/eval_policy.h"
+#include "util/atomic_file.h"
+#include "util/error.h"
+
+namespace dpga::eval {
+namespace {
+
+int32_t to_q16(double v) { return static_cast<int32_t>(std::lround(v * 65536.0)); }
+
+const char* variant_of(int32_t v) {
+  switch (v) {
+    case fmt::kVariantDefault: return "default";
+    case fmt::kVariantCoord: return "coord";
+    case fmt::kVariantNoRouting: return "no-routing";
+    case fmt::kVariantNoAttnSup: return "no-attn-sup";
+  }
+  return "unknown";
+}
+
+// 16-byte aligned byte storage (the blob and the arena must be aligned).
+struct Aligned {
+  std::vector<uint8_t> raw;
+  uint8_t* p = nullptr;
+  void resize(size_t n) {
+    raw.assign(n + 16, 0);
+    p = raw.data() + ((16 - reinterpret_cast<uintptr_t>(raw.data()) % 16) % 16);
+  }
+};
+
+class TargetEvalPolicy : public EvalPolicy {
+ public:
+  explicit TargetEvalPolicy(const std::string& path) {
+    const std::vector<uint8_t> bytes = read_file_bytes(path);
+    blob_.resize(bytes.size());
+    std::memcpy(blob_.p, bytes.data(), bytes.size());
+    const size_t arena = model_arena_size(blob_.p, bytes.size());
+    require(arena > 0, path + ": not a .dpga model (bad magic or truncated)");
+    arena_.resize(arena);
+    Status s = model_init(&model_, blob_.p, bytes.size(), arena_.p, arena);
+    require(s == kOk, path + ": model rejected by the target loader: " + status_name(s));
+    trk_.resize(policy_tracker_buffer_size(&model_));
+    s = policy_init(&policy_, &model_, trk_.p, trk_.raw.size() - 16);
+    require(s == kOk, path + ": policy_init failed: " + status_name(s));
+    const fmt::Dims& d = model_.dims;
+    info_.path = path;
+    info_.kind = "target";
+    info_.variant = variant_of(d.variant);
+    char task[fmt::kTaskNameBytes + 1] = {};
+    std::memcpy(task, blob_.p + fmt::off::kTaskName, fmt::kTaskNameBytes);
+    info_.task = task;
+    if (info_.task == "random") info_.task = "";
+    static const char* kNames[] = {"front", "left", "right", "cam3"};  // blob stores no names
+    for (int c = 0; c < d.cameras; ++c) info_.cameras.push_back(kNames[c]);
+    info_.width = d.image_width;
+    info_.height = d.image_height;
+    info_.keypoints = d.keypoints;
+    info_.action_horizon = d.action_horizon;
+    info_.action_execute = d.action_execute;
+    info_.state_dim = d.state_dim;
+    info_.action_dim = d.action_dim;
+    info_.predicts_keypoints = true;
+    info_.uses_overrides = true;
+    actions_.resize(static_cast<size_t>(d.action_horizon) * d.action_dim);
+    kp_.resize(static_cast<size_t>(d.cameras) * d.keypoints * 2);
+    tracked_.resize(static_cast<size_t>(d.cameras) * d.keypoints);
+    status_.resize(tracked_.size());
+  }
+
+  const PolicyInfo& info() const override { return info_; }
+
+  void reset(const Overrides& o) override {
+    const int C = static_cast<int>(info_.cameras.size()), K = info_.keypoints;
+    std::vector<KeypointOverride> list;
+    if (!o.mask.empty()) {
+      require(o.mask.size() == static_cast<size_t>(C * K) && o.px.size() == static_cast<size_t>(C * K * 2),
+              "overrides do not match the policy's cameras x keypoints");
+      for (int c = 0; c < C; ++c)
+        for (int k = 0; k < K; ++k)
+          if (o.mask[c * K + k])
+            list.push_back({c, k, {to_q16(o.px[2 * (c * K + k)]), to_q16(o.px[2 * (c * K + k) + 1])}});
+    }
+    const Status s = policy_reset(&policy_, list.data(), static_cast<int32_t>(list.size()));
+    require(s == kOk, std::string("policy_reset: ") + status_name(s));
+    lost_ = 0;
+  }
+
+  // The target API tracks only inside policy_step, so frames between policy calls are not
+  // tracked (the next policy_step tracks across the gap).
+  void track(const Frame& f) override { check(f); }
+
+  void observe(const Frame& f) override { step(f, 0); }
+
+  StepResult act(const Frame& f, uint64_t seed) override {
+    step(f, seed);
+    const int C = static_cast<int>(info_.cameras.size()), K = info_.keypoints;
+    StepResult r;
+    r.actions.resize(actions_.size());
+    for (size_t i = 0; i < actions_.size(); ++i) r.actions[i] = actions_[i] / 65536.0;
+    r.keypoints_px.resize(kp_.size());
+    for (size_t i = 0; i < kp_.size(); ++i) r.keypoints_px[i] = kp_[i] / 65536.0;
+    r.override_px.assign(static_cast<size_t>(C * K * 2), 0.0);
+    r.override_on.assign(static_cast<size_t>(C * K), 0);
+    for (int i = 0; i < C * K; ++i) {
+      r.override_on[i] = policy_.overridden[i / K][i % K] ? 1 : 0;
+      r.override_px[2 * i] = tracked_[i].x / 65536.0;
+      r.override_px[2 * i + 1] = tracked_[i].y / 65536.0;
+    }
+    return r;
+  }
+
+  std::vector<double> predict_keypoints(const Frame& f) override {
+    reset(Overrides{});
+    step(f, 0);
+    std::vector<double> r(kp_.size());
+    for (size_t i = 0; i < kp_.size(); ++i) r[i] = kp_[i] / 65536.0;
+    return r;
+  }
+
+  int lost_track_frames() const override { return lost_; }
+  void set_keypoint_noise(double sigma_px, uint64_t) override {
+    require(sigma_px == 0, "--track-noise is not supported for .dpga models (the target keeps its overrides)");
+  }
+
+ private:
+  void check(const Frame& f) const {
+    require(f.rgb.size() == info_.cameras.size(), "frame has " + std::to_string(f.rgb.size()) +
+                                                      " cameras, the model expects " +
+                                                      std::to_string(info_.cameras.size()));
+    require(static_cast<int>(f.state.size()) == info_.state_dim, "state size mismatch");
+  }
+  void step(const Frame& f, uint64_t seed) {
+    check(f);
+    const int C = static_cast<int>(info_.cameras.size()), K = info_.keypoints;
+    std::vector<int32_t> state(f.state.size());
+    for (size_t i = 0; i < state.size(); ++i) state[i] = to_q16(f.state[i]);
+    int32_t before[fmt::kMaxCameras][fmt::kMaxKeypoints];
+    std::memcpy(before, policy_.overridden, sizeof before);
+    PolicyInput in{f.rgb.data(), state.data(), seed};
+    PolicyOutput out{};
+    out.actions = actions_.data();
+    out.keypoints_px = kp_.data();
+    out.tracked_px = tracked_.data();
+    out.track_status = status_.data();
+    const Status s = policy_step(&policy_, in, &out);
+    require(s == kOk, std::string("policy_step: ") + status_name(s));
+    for (int i = 0; i < C * K; ++i)
+      if (before[i / K][i % K] && !policy_.overridden[i / K][i % K]) ++lost_;  // released on loss
+  }
+
+  Aligned blob_, arena_, trk_;
+  Model model_{};
+  Policy policy_{};
+  PolicyInfo info_;
+  std::vector<int32_t> actions_, kp_;
+  std::vector<TrackPoint> tracked_;
+  std::vector<uint8_t> status_;
+  int lost_ = 0;
+};
+
+}  // namespace
+
+std::unique_ptr<EvalPolicy> load_target_policy(const std::string& path) {
+  return std::make_unique<TargetEvalPolicy>(path);
+}
+
+}  // namespace dpga::eval

@@ -1,0 +1,226 @@
+// Closed-loop evaluation: oracle correction = projected truth (+ seeded noise), the target tracker
+// carries dynamic overrides and leaves static ones, CSV/table round trip, and `dpga eval` through
+// the real binary: byte-for-byte reproducibility (thread count included) and bad input.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "../policy/test_trainer_fixture.h"
+#include "eval/eval_policy.h"
+#include "eval/report.h"
+#include "eval/rollout.h"
+#include "sim/env.h"
+#include "util/error.h"
+
+using namespace dpga;
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Cli {
+  int status = 0;
+  std::string out, err;
+};
+
+class EvalCli : public ::testing::Test {
+ protected:
+  static std::string bin_, dir_, ckpt_, cable_ckpt_;
+
+  static Cli run(const std::string& args, const std::string& env_prefix = "") {
+    static int n = 0;
+    const std::string o = dir_ + "/out" + std::to_string(n) + ".txt", e = dir_ + "/err" + std::to_string(n++) + ".txt";
+    Cli r;
+    r.status = std::system((env_prefix + bin_ + " " + args + " > " + o + " 2> " + e).c_str());
+    r.out = test::read_text(o);
+    r.err = test::read_text(e);
+    return r;
+  }
+
+  static void SetUpTestSuite() {
+    const char* b = std::getenv("DPGA_BIN");
+    ASSERT_NE(b, nullptr) << "DPGA_BIN is not set (ctest sets it)";
+    bin_ = b;
+    dir_ = test::temp_dir("eval");
+    {
+      std::ofstream f(dir_ + "/tiny.json");
+      f << test::tiny_config_json().dump(2);
+    }
+    test::write_tiny_dataset(dir_ + "/ring.h5", 2, true);
+    {
+      data::DatasetWriter w(dir_ + "/cable.h5");
+      for (int e = 0; e < 2; ++e) {
+        data::Episode ep = test::tiny_episode(24, e, true);
+        ep.task = "cable";
+        w.append(ep);
+      }
+      w.commit();
+    }
+    for (const std::string t : {"ring", "cable"}) {
+      Cli c = run("train --config " + dir_ + "/tiny.json --data " + dir_ + "/" + t + ".h5 --out " + dir_ + "/run_" + t +
+                  " --steps 2 --quiet --threads 1");
+      ASSERT_EQ(c.status, 0) << c.err;
+    }
+    ckpt_ = dir_ + "/run_ring/final.ckpt";
+    cable_ckpt_ = dir_ + "/run_cable/final.ckpt";
+  }
+  static void TearDownTestSuite() { fs::remove_all(dir_); }
+
+  static void expect_one_error_line(const Cli& c, const std::string& needle) {
+    EXPECT_NE(c.status, 0);
+    EXPECT_NE(c.err.find("dpga eval: error:"), std::string::npos) << c.err;
+    EXPECT_NE(c.err.find(needle), std::string::npos) << c.err;
+    EXPECT_EQ(std::count(c.err.begin(), c.err.end(), '\n'), 1) << c.err;
+  }
+};
+std::string EvalCli::bin_, EvalCli::dir_, EvalCli::ckpt_, EvalCli::cable_ckpt_;
+
+std::string without_wall_column(const std::string& csv) {
+  std::istringstream in(csv);
+  std::string line, out;
+  while (std::getline(in, line)) out += line.substr(0, line.rfind(',')) + "\n";
+  return out;
+}
+
+}  // namespace
+
+TEST_F(EvalCli, SameCommandSameTableAndCsvAnyThreadCount) {
+  const std::string common = "eval --policy " + ckpt_ +
+                             " --task ring --conditions id,pos-app-ood --rollouts 1 --seed 5 --correct oracle "
+                             "--click-noise 1.5 --quiet ";
+  Cli a = run(common + "--threads 1 --out " + dir_ + "/rep_a");
+  ASSERT_EQ(a.status, 0) << a.err;
+  Cli b = run(common + "--threads 1 --out " + dir_ + "/rep_b");
+  ASSERT_EQ(b.status, 0) << b.err;
+  Cli c = run(common + "--threads 2 --out " + dir_ + "/rep_c");
+  ASSERT_EQ(c.status, 0) << c.err;
+  const std::string ta = test::read_text(dir_ + "/rep_a/table.md");
+  ASSERT_FALSE(ta.empty());
+  EXPECT_NE(ta.find("| DP-GA | default | float | oracle | 1 |"), std::string::npos) << ta;
+  EXPECT_EQ(ta, test::read_text(dir_ + "/rep_b/table.md"));
+  EXPECT_EQ(ta, test::read_text(dir_ + "/rep_c/table.md"));
+  const std::string ca = without_wall_column(test::read_text(dir_ + "/rep_a/rollouts.csv"));
+  EXPECT_EQ(std::count(ca.begin(), ca.end(), '\n'), 3);
+  EXPECT_EQ(ca, without_wall_column(test::read_text(dir_ + "/rep_b/rollouts.csv")));
+  EXPECT_EQ(ca, without_wall_column(test::read_text(dir_ + "/rep_c/rollouts.csv")));
+  EXPECT_TRUE(fs::exists(dir_ + "/rep_a/success.png"));
+  // --report rebuilds the same table from the CSV.
+  Cli r = run("eval --report " + dir_ + "/rep_a/rollouts.csv --out " + dir_ + "/rep_r");
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(ta, test::read_text(dir_ + "/rep_r/table.md"));
+}
+
+TEST_F(EvalCli, BadInputIsOneErrorLine) {
+  const std::string base = "eval --policy " + ckpt_ + " --task ring --conditions id --rollouts 1 --quiet ";
+  expect_one_error_line(run("eval --policy " + cable_ckpt_ + " --task ring --rollouts 1 --quiet"),
+                        "is a model for task 'cable'");
+  expect_one_error_line(run(base + "--cameras front,left"), "camera");
+  expect_one_error_line(run(base + "--correct oracle --override ring_top"), "no keypoint 'ring_top'");
+  expect_one_error_line(run(base + "--click ring_low=40,5"), "outside the 32x32 image");
+  expect_one_error_line(run(base + "--click 0=-1,5"), "outside");
+  expect_one_error_line(run(base + "--correct interactive", "env -u DISPLAY "), "needs a display");
+  expect_one_error_line(run(base + "--correct sometimes"), "unknown correction");
+  expect_one_error_line(run("eval --policy " + dir_ + "/missing.ckpt --task ring"), "not found");
+}
+
+// Oracle correction: the selected keypoints at their projected truth; click noise is seeded.
+TEST(Correction, OracleIsProjectedTruthPlusSeededNoise) {
+  eval::PolicyInfo info;
+  info.cameras = {"front"};
+  info.width = 128;
+  info.height = 96;
+  info.keypoints = 2;
+  sim::EnvOptions eo;
+  sim::Env env("ring", sim::Condition::PosOod, 3, 11, eo);
+  env.reset();
+  std::vector<double> truth;
+  for (const auto& p : env.keypoints_world()) {
+    Eigen::Vector2d uv;
+    ASSERT_TRUE(env.cameras()[0].project(p, uv));
+    truth.push_back(uv.x());
+    truth.push_back(uv.y());
+  }
+  eval::RolloutOptions o;
+  o.correction = eval::Correction::kOracle;
+  o.selection = eval::parse_override("pole_base", {"ring_low", "pole_base"}, {1, 0}, info.cameras);
+  ASSERT_EQ(env.keypoints()[1].name, "pole_base");
+  eval::Overrides exact = eval::first_frame_overrides(info, {truth}, {1, 0}, o, 7);
+  EXPECT_EQ(exact.mask, (std::vector<uint8_t>{0, 1}));
+  EXPECT_DOUBLE_EQ(exact.px[2], truth[2]);
+  EXPECT_DOUBLE_EQ(exact.px[3], truth[3]);
+  o.click_noise_px = 2.0;
+  o.selection = eval::parse_override("all", {"ring_low", "pole_base"}, {1, 0}, info.cameras);
+  eval::Overrides n1 = eval::first_frame_overrides(info, {truth}, {1, 0}, o, 7);
+  eval::Overrides n2 = eval::first_frame_overrides(info, {truth}, {1, 0}, o, 7);
+  eval::Overrides n3 = eval::first_frame_overrides(info, {truth}, {1, 0}, o, 8);
+  EXPECT_EQ(n1.px, n2.px);
+  EXPECT_NE(n1.px, n3.px);
+  double d = 0;
+  for (int i = 0; i < 4; ++i) d += std::fabs(n1.px[i] - truth[i]);
+  EXPECT_GT(d, 0.0);
+  EXPECT_LT(d, 4 * 4 * 2.0);  // within 4 sigma per coordinate
+}
+
+// The tracker moves an overridden dynamic keypoint with the image and leaves a static one.
+TEST_F(EvalCli, TrackerCarriesDynamicOverridesStaticStay) {
+  auto pol = eval::load_policy(ckpt_);
+  const int W = pol->info().width, H = pol->info().height;
+  auto frame_at = [&](int shift) {
+    std::vector<uint8_t> img(static_cast<size_t>(W) * H * 3);
+    for (int y = 0; y < H; ++y)
+      for (int x = 0; x < W; ++x) {
+        const double xs = x - shift;
+        const uint8_t v = static_cast<uint8_t>(128 + 100 * std::exp(-((xs - 12) * (xs - 12) + (y - 14) * (y - 14)) / 8.0) +
+                                               20 * std::sin(0.7 * xs) * std::cos(0.5 * y));
+        for (int c = 0; c < 3; ++c) img[(static_cast<size_t>(y) * W + x) * 3 + c] = v;
+      }
+    return img;
+  };
+  eval::Overrides o;
+  o.px = {12, 14, 24, 6};
+  o.mask = {1, 1};
+  o.dynamic = {1, 0};
+  pol->reset(o);
+  std::vector<double> state(7, 0.5);
+  auto f0 = frame_at(0), f1 = frame_at(2), f2 = frame_at(4);
+  eval::StepResult r0 = pol->act({{f0.data()}, state}, 1);
+  EXPECT_DOUBLE_EQ(r0.override_px[0], 12.0);
+  pol->track({{f1.data()}, state});
+  eval::StepResult r2 = pol->act({{f2.data()}, state}, 2);
+  EXPECT_NEAR(r2.override_px[0], 16.0, 0.5);
+  EXPECT_NEAR(r2.override_px[1], 14.0, 0.5);
+  EXPECT_DOUBLE_EQ(r2.override_px[2], 24.0);
+  EXPECT_DOUBLE_EQ(r2.override_px[3], 6.0);
+  EXPECT_EQ(pol->lost_track_frames(), 0);
+}
+
+TEST(Report, TableMeanStdOverSeedsAndCsvRoundTrip) {
+  std::vector<eval::CsvRow> rows;
+  for (int seed = 0; seed < 2; ++seed)
+    for (int r = 0; r < 4; ++r) {
+      eval::CsvRow c;
+      c.label = "DP-GA";
+      c.model = "m" + std::to_string(seed);
+      c.kind = "float";
+      c.variant = "default";
+      c.task = "ring";
+      c.condition = "id";
+      c.correction = "oracle";
+      c.rollout = r;
+      c.success = r < (seed == 0 ? 1 : 3);  // 25% and 75%
+      rows.push_back(c);
+    }
+  auto back = eval::parse_csv(eval::format_csv(rows), "mem");
+  ASSERT_EQ(back.size(), rows.size());
+  EXPECT_EQ(eval::format_csv(back), eval::format_csv(rows));
+  auto t = eval::summarize(back);
+  ASSERT_EQ(t.size(), 1u);
+  EXPECT_DOUBLE_EQ(t[0].mean[0], 50.0);
+  EXPECT_NEAR(t[0].stddev[0], std::sqrt(2 * 25.0 * 25.0), 1e-9);
+  EXPECT_TRUE(std::isnan(t[0].mean[1]));
+  EXPECT_NE(eval::format_table(t, "ring").find("50.0 ± 35.4 (n=8)"), std::string::npos);
+  EXPECT_THROW(eval::parse_csv("nope\n", "mem"), Error);
+}
