@@ -118,7 +118,10 @@ void run() {
   ro.click_noise_px = args.click_noise;
   require(args.track_noise >= 0, "--track-noise must be >= 0");
   ro.track_noise_px = args.track_noise;
-  if (!args.out.empty()) check_writable_destination(args.out + "/rollouts.csv");
+  if (!args.out.empty()) {
+    fs::create_directories(args.out);
+    check_writable_destination(args.out + "/rollouts.csv");
+  }
 
   std::vector<sim::Condition> conds;
   for (const auto& c : split_commas(args.conditions)) conds.push_back(sim::parse_condition(c));
@@ -153,6 +156,7 @@ void run() {
     sim::EnvOptions eo;
     eo.render = false;
     sim::Env env(args.task, sim::Condition::Id, 0, 0, eo);
+    env.reset();  // the task exists after reset
     std::vector<std::string> names;
     std::vector<uint8_t> dyn;
     for (const auto& k : env.keypoints()) {

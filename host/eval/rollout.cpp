@@ -1,7 +1,14 @@
 // Closed-loop rollouts: the loop, first-frame overrides, seeds, the thread pool.
 #include "eval/rollout.h"
 
+#include <sys/select.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <omp.h>
+
 #include <atomic>
+#include <cstdio>
 #include <chrono>
 #include <cmath>
 #include <memory>
@@ -168,6 +175,7 @@ void check_policy_for_task(const PolicyInfo& info, const std::string& task) {
   sim::EnvOptions eo;
   eo.render = false;
   sim::Env env(task, sim::Condition::Id, 0, 0, eo);
+  env.reset();  // the task exists after reset
   const int K = static_cast<int>(env.keypoints().size());
   require(!info.predicts_keypoints || info.keypoints == K,
           info.path + " has " + std::to_string(info.keypoints) + " keypoints per camera, task '" + task + "' has " +
@@ -259,46 +267,157 @@ RolloutResult run_rollout(EvalPolicy& policy, const RolloutSpec& spec, const Rol
   return res;
 }
 
+namespace {
+
+// Per-rollout video path: the first rollout of each policy file x condition.
+RolloutOptions options_for(const RolloutOptions& o, const RolloutSpec& s) {
+  RolloutOptions ro = o;
+  ro.video_path.clear();
+  if (!o.video_dir.empty() && s.rollout_index == 0)
+    ro.video_path = o.video_dir + "/" + s.task + "_p" + std::to_string(s.policy_index) + "_" +
+                    sim::condition_name(s.condition) + "_" + correction_name(o.correction) + ".avi";
+  return ro;
+}
+
+void write_all(int fd, const std::string& s) {
+  size_t off = 0;
+  while (off < s.size()) {
+    const ssize_t n = ::write(fd, s.data() + off, s.size() - off);
+    if (n <= 0) return;
+    off += static_cast<size_t>(n);
+  }
+}
+
+}  // namespace
+
+// ODE's default stepping threading implementation is one process-wide instance, so two worlds
+// stepped from two threads race (ODE asserts). Rollouts therefore run in forked worker processes
+// (rollout i on worker i % workers), which report one line per rollout through a pipe.
 std::vector<RolloutResult> run_rollouts(const std::vector<std::string>& paths, const std::vector<RolloutSpec>& specs,
                                         const RolloutOptions& o, int threads,
                                         const std::function<void(int, int)>& on_done) {
   if (o.correction == Correction::kInteractive) threads = 1;  // one window at a time
   threads = std::max(1, std::min<int>(threads, static_cast<int>(specs.size())));
   std::vector<RolloutResult> results(specs.size());
-  std::atomic<size_t> next{0};
-  std::mutex mu;
   int done = 0, ok = 0;
+  if (threads == 1) {
+    std::vector<std::unique_ptr<EvalPolicy>> pol(paths.size());
+    for (size_t i = 0; i < specs.size(); ++i) {
+      const int p = specs[i].policy_index;
+      if (!pol[p]) pol[p] = load_policy(paths[p]);
+      results[i] = run_rollout(*pol[p], specs[i], options_for(o, specs[i]));
+      ++done;
+      ok += results[i].success ? 1 : 0;
+      if (on_done) on_done(done, ok);
+    }
+    return results;
+  }
+  std::vector<PolicyInfo> infos;
+  for (const std::string& p : paths) infos.push_back(load_policy(p)->info());
+  std::fflush(stdout);
+  std::fflush(stderr);
+  std::vector<int> fds;
+  std::vector<pid_t> pids;
+  for (int w = 0; w < threads; ++w) {
+    int fd[2];
+    require(::pipe(fd) == 0, "pipe() failed");
+    const pid_t pid = ::fork();
+    require(pid >= 0, "fork() failed");
+    if (pid == 0) {
+      ::close(fd[0]);
+      omp_set_num_threads(1);
+      try {
+        std::vector<std::unique_ptr<EvalPolicy>> pol(paths.size());
+        for (size_t i = static_cast<size_t>(w); i < specs.size(); i += static_cast<size_t>(threads)) {
+          const int p = specs[i].policy_index;
+          if (!pol[p]) pol[p] = load_policy(paths[p]);
+          const RolloutResult r = run_rollout(*pol[p], specs[i], options_for(o, specs[i]));
+          char line[128];
+          std::snprintf(line, sizeof line, "R %zu %d %d %d %.6f\n", i, r.success ? 1 : 0, r.steps,
+                        r.lost_track_frames, r.wall_s);
+          write_all(fd[1], line);
+        }
+      } catch (const std::exception& e) {
+        std::string msg = e.what();
+        for (char& c : msg)
+          if (c == '\n') c = ' ';
+        write_all(fd[1], "E " + msg + "\n");
+        ::close(fd[1]);
+        ::_exit(1);
+      }
+      ::close(fd[1]);
+      ::_exit(0);
+    }
+    ::close(fd[1]);
+    fds.push_back(fd[0]);
+    pids.push_back(pid);
+  }
   std::string first_error;
-  auto worker = [&] {
-    try {
-      std::vector<std::unique_ptr<EvalPolicy>> pol(paths.size());
-      for (;;) {
-        const size_t i = next.fetch_add(1);
-        if (i >= specs.size()) break;
-        const int p = specs[i].policy_index;
-        if (!pol[p]) pol[p] = load_policy(paths[p]);
-        RolloutOptions ro = o;
-        ro.video_path.clear();
-        if (!o.video_dir.empty() && specs[i].rollout_index == 0)
-          ro.video_path = o.video_dir + "/" + specs[i].task + "_p" + std::to_string(p) + "_" +
-                          sim::condition_name(specs[i].condition) + "_" + correction_name(o.correction) + ".avi";
-        results[i] = run_rollout(*pol[p], specs[i], ro);
-        std::lock_guard<std::mutex> lock(mu);
+  std::vector<std::string> buf(fds.size());
+  std::vector<bool> open(fds.size(), true);
+  int open_count = static_cast<int>(fds.size());
+  while (open_count > 0) {
+    fd_set set;
+    FD_ZERO(&set);
+    int maxfd = -1;
+    for (size_t w = 0; w < fds.size(); ++w)
+      if (open[w]) {
+        FD_SET(fds[w], &set);
+        maxfd = std::max(maxfd, fds[w]);
+      }
+    if (::select(maxfd + 1, &set, nullptr, nullptr, nullptr) < 0) continue;
+    for (size_t w = 0; w < fds.size(); ++w) {
+      if (!open[w] || !FD_ISSET(fds[w], &set)) continue;
+      char tmp[4096];
+      const ssize_t n = ::read(fds[w], tmp, sizeof tmp);
+      if (n <= 0) {
+        open[w] = false;
+        --open_count;
+        ::close(fds[w]);
+        continue;
+      }
+      buf[w].append(tmp, static_cast<size_t>(n));
+      size_t nl;
+      while ((nl = buf[w].find('\n')) != std::string::npos) {
+        const std::string line = buf[w].substr(0, nl);
+        buf[w].erase(0, nl + 1);
+        if (line.rfind("E ", 0) == 0) {
+          if (first_error.empty()) first_error = line.substr(2);
+          continue;
+        }
+        size_t i = 0;
+        int succ = 0, steps = 0, lost = 0;
+        double wall = 0;
+        if (std::sscanf(line.c_str(), "R %zu %d %d %d %lf", &i, &succ, &steps, &lost, &wall) != 5 || i >= specs.size())
+          continue;
+        RolloutResult& r = results[i];
+        const PolicyInfo& info = infos[specs[i].policy_index];
+        r.spec = specs[i];
+        r.policy_path = info.path;
+        r.kind = info.kind;
+        r.variant = info.variant;
+        r.training_seed = info.training_seed;
+        r.correction = correction_name(o.correction);
+        r.success = succ != 0;
+        r.steps = steps;
+        r.lost_track_frames = lost;
+        r.wall_s = wall;
         ++done;
-        ok += results[i].success ? 1 : 0;
+        ok += r.success ? 1 : 0;
         if (on_done) on_done(done, ok);
       }
-    } catch (const std::exception& e) {
-      std::lock_guard<std::mutex> lock(mu);
-      if (first_error.empty()) first_error = e.what();
-      next = specs.size();
     }
-  };
-  std::vector<std::thread> pool;
-  for (int t = 1; t < threads; ++t) pool.emplace_back(worker);
-  worker();
-  for (auto& t : pool) t.join();
+  }
+  bool crashed = false;
+  for (pid_t pid : pids) {
+    int st = 0;
+    ::waitpid(pid, &st, 0);
+    if (!WIFEXITED(st)) crashed = true;
+  }
   if (!first_error.empty()) throw Error(first_error);
+  require(!crashed && done == static_cast<int>(specs.size()),
+          "an evaluation worker process died (" + std::to_string(done) + "/" + std::to_string(specs.size()) +
+              " rollouts reported)");
   return results;
 }
 
