@@ -224,3 +224,29 @@ TEST(Report, TableMeanStdOverSeedsAndCsvRoundTrip) {
   EXPECT_NE(eval::format_table(t, "ring").find("50.0 ± 35.4 (n=8)"), std::string::npos);
   EXPECT_THROW(eval::parse_csv("nope\n", "mem"), Error);
 }
+
+// The .dpga model through the target library in the loop: same command -> same table, and the
+// row says "target"; a mutated blob is one error line.
+TEST_F(EvalCli, TargetLibraryInTheLoopReproducible) {
+  Cli q = run("quantize --ckpt " + ckpt_ + " --data " + dir_ + "/ring.h5 --out " + dir_ + "/m.dpga --calib 4 --heldout 2");
+  ASSERT_EQ(q.status, 0) << q.err;
+  const std::string cmd = "eval --policy " + dir_ + "/m.dpga --task ring --conditions app-ood --rollouts 1 --seed 2 "
+                          "--correct oracle --quiet --threads 1 --out ";
+  Cli a = run(cmd + dir_ + "/tq_a");
+  ASSERT_EQ(a.status, 0) << a.err;
+  Cli b = run(cmd + dir_ + "/tq_b");
+  ASSERT_EQ(b.status, 0) << b.err;
+  const std::string ta = test::read_text(dir_ + "/tq_a/table.md");
+  EXPECT_NE(ta.find("| DP-GA | default | target | oracle | 1 |"), std::string::npos) << ta;
+  EXPECT_EQ(ta, test::read_text(dir_ + "/tq_b/table.md"));
+  EXPECT_EQ(without_wall_column(test::read_text(dir_ + "/tq_a/rollouts.csv")),
+            without_wall_column(test::read_text(dir_ + "/tq_b/rollouts.csv")));
+  // The blob stores its task: evaluating it on another task is refused.
+  expect_one_error_line(run("eval --policy " + dir_ + "/m.dpga --task cable --rollouts 1 --quiet"),
+                        "is a model for task 'ring'");
+  {
+    std::ofstream f(dir_ + "/bad.dpga", std::ios::binary);
+    f << "DPGAnot a model at all, just bytes";
+  }
+  expect_one_error_line(run("eval --policy " + dir_ + "/bad.dpga --task ring --rollouts 1 --quiet"), "bad.dpga");
+}
