@@ -37,6 +37,8 @@ void add_tracker_options(CLI::App& app, data::TrackerParams& p) {
   app.add_option("--color", p.color, "track on RGB (1) or grey (0)")->capture_default_str();
   app.add_option("--min-ncc", p.min_template_ncc, "occlusion check: min NCC to the frame-0 patch, 0 = off")
       ->capture_default_str();
+  app.add_option("--min-step-ncc", p.min_step_ncc, "appearance check: min NCC to the previous frame's patch, 0 = off")
+      ->capture_default_str();
   app.add_option("--anchor-jump", p.anchor_jump, "frame-0 drift correction limit [px], 0 = off")->capture_default_str();
 }
 
@@ -69,7 +71,8 @@ void run() {
       {"border_px", args.tracker.border},
       {"color", args.tracker.color},
       {"anchor_jump_px", args.tracker.anchor_jump},
-      {"min_template_ncc", args.tracker.min_template_ncc}};
+      {"min_template_ncc", args.tracker.min_template_ncc},
+      {"min_step_ncc", args.tracker.min_step_ncc}};
   TrackReport report;
   int clicked = 0, skipped = 0;
   Progress progress("annotate", info.num_episodes);

@@ -125,7 +125,7 @@ void run_track_report() {
       j["tracker"] = {{"window", a.tracker.window},       {"levels", a.tracker.levels},
                       {"fb_threshold_px", a.tracker.fb_threshold}, {"min_eig", a.tracker.min_eig},
                       {"color", a.tracker.color},         {"click_noise_px", a.click.noise_px},
-                      {"min_template_ncc", a.tracker.min_template_ncc}, {"anchor_jump_px", a.tracker.anchor_jump}};
+                      {"min_template_ncc", a.tracker.min_template_ncc}, {"min_step_ncc", a.tracker.min_step_ncc}, {"anchor_jump_px", a.tracker.anchor_jump}};
     for (const TrackQuality& q : rows) j["per_task"].push_back(q.to_json());
     std::printf("%s\n", j.dump(2).c_str());
   } else {
@@ -229,6 +229,8 @@ Command dataset_command(
       rep->add_option("--border", r.tracker.border, "with --retrack: border margin [px]")->capture_default_str();
       rep->add_option("--color", r.tracker.color, "with --retrack: track on RGB (1) or grey (0)")->capture_default_str();
       rep->add_option("--min-ncc", r.tracker.min_template_ncc, "with --retrack: occlusion check NCC, 0 = off")
+          ->capture_default_str();
+      rep->add_option("--min-step-ncc", r.tracker.min_step_ncc, "with --retrack: frame-to-frame NCC check, 0 = off")
           ->capture_default_str();
       rep->add_option("--anchor-jump", r.tracker.anchor_jump, "with --retrack: frame-0 drift correction limit [px], 0 = off")
           ->capture_default_str();

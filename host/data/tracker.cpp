@@ -81,6 +81,7 @@ void validate_tracker_params(const TrackerParams& p) {
   require(p.border >= 0, "border margin must be >= 0 px");
   require(p.anchor_jump >= 0, "anchor jump must be >= 0 px");
   require(p.min_template_ncc >= 0 && p.min_template_ncc <= 1, "template NCC threshold must be in 0..1");
+  require(p.min_step_ncc >= 0 && p.min_step_ncc <= 1, "step NCC threshold must be in 0..1");
 }
 
 std::vector<TrackStep> track_points(const uint8_t* prev, const uint8_t* next, int width, int height,
@@ -148,6 +149,10 @@ void annotate_camera(Episode& ep, int cam, const FirstFrameClicks& clicks, const
         if (steps[i].ok && anchored[i].ok && (anchored[i].pos - steps[i].pos).norm() <= params.anchor_jump)
           steps[i].pos = anchored[i].pos;
     }
+    if (params.min_step_ncc > 0)
+      for (size_t i = 0; i < ids.size(); ++i)
+        if (steps[i].ok && patch_ncc(prev, pts[i], next, steps[i].pos, params.window) < params.min_step_ncc)
+          steps[i].ok = false;
     if (params.min_template_ncc > 0)
       for (size_t i = 0; i < ids.size(); ++i)
         if (steps[i].ok && patch_ncc(first, *clicks[ids[i]], next, steps[i].pos, params.window) < params.min_template_ncc)

@@ -34,6 +34,10 @@ struct TrackerParams {
   // frame 0 and the window around the tracked position; below this the keypoint is lost
   // (something else now covers it, e.g. the gripper). 0 = off.
   double min_template_ncc = 0.5;
+  // Appearance continuity check: NCC between the window around the previous position in the
+  // previous frame and the window around the new position; below this the step is lost (LK
+  // jumped onto something that looks different). 0 = off.
+  double min_step_ncc = 0.0;
 };
 
 // One point tracked from a frame to the next.

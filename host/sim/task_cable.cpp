@@ -15,6 +15,7 @@ constexpr double kPoleRadius = 0.012;
 constexpr double kPoleHeight = 0.14;
 constexpr double kGap = 0.060;  // free space between the pole surfaces [m]
 const Eigen::Vector2d kAnchor(0.26, -0.26);
+constexpr double kPlugRadius = 0.0085, kPlugHalfStraight = 0.003;  // end plug visual [m]
 
 class CableTask : public Task {
  public:
@@ -39,6 +40,18 @@ class CableTask : public Task {
     opt.mu = 0.5;
     opt.color = Eigen::Vector3f(0.15f, 0.35f, 0.95f);
     cable_.build(world, pts, opt, 2);
+    // A white end plug (visual only, a little thicker than the cable) on the free end, so the
+    // tracked tip has contrast in every direction.
+    {
+      const int last = cable_.size() - 1;
+      Visual plug;
+      plug.body = cable_.body(last);
+      plug.kind = Shape::Kind::Capsule;
+      plug.size = Eigen::Vector3d(kPlugRadius, kPlugHalfStraight, 0);
+      plug.body_from_shape.translation() = Eigen::Vector3d(0, 0, cable_.half_length() - kPlugRadius - kPlugHalfStraight);
+      plug.color = Eigen::Vector3f(0.97f, 0.96f, 0.92f);
+      world.add_visual(plug);
+    }
     // The anchored end: a ball joint to the world under a small static block.
     dJointID anchor = dJointCreateBall(world.world(), nullptr);
     dJointAttach(anchor, cable_.body(0), nullptr);
@@ -84,6 +97,8 @@ class CableTask : public Task {
 
   std::vector<Waypoint> expert_plan(const Arm&, const ExpertStyle& st) const override {
     const int last = cable_.size() - 1;
+    // Grasping the second segment from the end (tip visible beyond the fingers) was tried: it
+    // dropped cable / app-ood to 26/30, so the grasp stays on the last segment (docs/sim.md).
     const Eigen::Vector3d grasp = cable_.center(last) - 0.25 * cable_.half_length() * cable_.axis(last);
     const Eigen::Vector3d ax = cable_.axis(last);
     // Fingers close across the segment.

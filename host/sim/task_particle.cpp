@@ -20,6 +20,7 @@ constexpr double kWall = 0.006;          // wall thickness
 const Eigen::Vector2d kTargetBox(0.28, -0.28);
 // Scoop in the TCP frame (x forward = flange x, z = flange z, pointing down into the table).
 constexpr double kPlateLength = 0.09, kPlateHalfWidth = 0.036, kPlateThickness = 0.004;
+const Eigen::Vector2d kMarkerHalf(0.008, 0.012);  // tip marker half extents (x along the plate, y)
 constexpr double kScoopWall = 0.022;     // side and back wall height above the plate
 constexpr double kSuccessFraction = 0.5;  // half of the particles in the target box
 
@@ -93,6 +94,19 @@ class ParticleTask : public Task {
            Eigen::Vector3d(kPlateLength / 2, 0.002, kScoopWall / 2));
     part(Eigen::Vector3d(-0.007, 0, -kScoopWall / 2), Eigen::Vector3d(0.002, kPlateHalfWidth + 0.004, kScoopWall / 2));
     part(Eigen::Vector3d(0, 0, -kScoopWall - 0.02), Eigen::Vector3d(0.005, 0.009, 0.02));
+    // A red tip marker flush with the plate's front edge (visual only, a little thicker than the
+    // plate so it shows from above and below): the plain white edge gives LK nothing to hold.
+    {
+      Visual marker;
+      marker.body = flange_;
+      marker.kind = Shape::Kind::Box;
+      marker.size = Eigen::Vector3d(kMarkerHalf.x(), kMarkerHalf.y(), kPlateThickness / 2 + 0.0008);
+      Eigen::Isometry3d T = tcp;
+      T.translation() = tcp * Eigen::Vector3d(kPlateLength - 0.005 - kMarkerHalf.x(), 0, kPlateThickness / 2);
+      marker.body_from_shape = body_pose(flange_).inverse() * T;
+      marker.color = Eigen::Vector3f(0.85f, 0.10f, 0.12f);
+      world.add_visual(marker);
+    }
     arm.add_flange_mass(0.12);
     tcp_from_tip_ = Eigen::Vector3d(kPlateLength - 0.005, 0, 0);
     flange_from_tcp_ = arm.flange_pose().inverse() * tcp;

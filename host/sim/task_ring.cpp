@@ -38,7 +38,12 @@ class RingTask : public Task {
     opt.closed = true;
     opt.mu = 0.6;
     opt.color = Eigen::Vector3f(0.92f, 0.22f, 0.18f);
+    const size_t first_visual = world.visuals().size();
     ring_.build(world, pts, opt, 2);
+    // Alternating red / white segments, as a lab would tape a ring: a 1-2 px thin plain ring
+    // gives LK no gradient along it, and its shadow looks the same once lifted (docs/tracker.md).
+    for (size_t i = first_visual; i < world.visuals().size(); ++i)
+      if ((i - first_visual) % 2 == 1) world.visuals()[i].color = Eigen::Vector3f(0.96f, 0.95f, 0.90f);
     GeomInfo pole_info;
     Eigen::Isometry3d pole = Eigen::Isometry3d::Identity();
     pole.translation() = Eigen::Vector3d(pole_.x(), pole_.y(), kPoleHeight / 2);

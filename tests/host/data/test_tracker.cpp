@@ -177,6 +177,36 @@ TEST(Tracker, TemplateNccFlagsAChangedAppearance) {
   EXPECT_LT(first_lost, 30) << "a 120 degree turn must fail the NCC check";
 }
 
+TEST(Tracker, StepNccToleratesGradualChangeButNotAJump) {
+  // Gradual: the texture turns 4 degrees a frame (as an object tilting with the gripper). The
+  // frame-to-frame check keeps the whole track, where the frame-0 template check drops it.
+  synth::SyntheticOptions o;
+  o.steps = 40;
+  o.path = [](int) { return Eigen::Vector2d(60.3, 45.6); };
+  o.blob_rotation_per_step = 4.0 * M_PI / 180.0;
+  Episode ep = synth::make_synthetic_episode(o);
+  TrackerParams step_only;
+  step_only.min_template_ncc = 0;
+  step_only.min_step_ncc = 0.7;
+  annotate_camera(ep, 0, truth_clicks(ep), step_only);
+  for (int t = 1; t < o.steps; ++t) EXPECT_EQ(status(ep, t, 0), kTracked) << "gradual change, t=" << t;
+  // A jump: the texture turns 45 degrees between frames. With the other checks off, only the
+  // step check flags it.
+  o.steps = 3;
+  o.blob_rotation_per_step = M_PI / 4;
+  Episode jump = synth::make_synthetic_episode(o);
+  TrackerParams lax;
+  lax.fb_threshold = 1e9;
+  lax.min_eig = 0;
+  lax.min_template_ncc = 0;
+  annotate_camera(jump, 0, truth_clicks(jump), lax);
+  EXPECT_EQ(status(jump, 1, 0), kTracked) << "without the step check LK keeps the point";
+  lax.min_step_ncc = 0.7;
+  annotate_camera(jump, 0, truth_clicks(jump), lax);
+  EXPECT_EQ(status(jump, 1, 0), kLost);
+  EXPECT_EQ(status(jump, 2, 0), kLost);
+}
+
 TEST(Tracker, AnchorCorrectionDoesNotHurtARigidTrack) {
   synth::SyntheticOptions o;
   o.steps = 50;
@@ -203,6 +233,9 @@ TEST(Tracker, RejectsBadParametersAndClicks) {
   EXPECT_THROW(annotate_camera(ep, 0, truth_clicks(ep), p), dpga::Error);
   p = TrackerParams{};
   p.levels = -1;
+  EXPECT_THROW(annotate_camera(ep, 0, truth_clicks(ep), p), dpga::Error);
+  p = TrackerParams{};
+  p.min_step_ncc = 1.5;
   EXPECT_THROW(annotate_camera(ep, 0, truth_clicks(ep), p), dpga::Error);
   FirstFrameClicks outside = {Eigen::Vector2d(130.0, 5.0), std::nullopt};
   EXPECT_THROW(annotate_camera(ep, 0, outside, TrackerParams{}), dpga::Error);
