@@ -50,7 +50,7 @@ void stage(const std::string& title, const std::string& cmd, const std::string& 
 void run() {
   t_start = std::chrono::steady_clock::now();
   const int episodes = args.episodes > 0 ? args.episodes : (args.quick ? 4 : 30);
-  const int steps = args.steps > 0 ? args.steps : (args.quick ? 30 : 3000);
+  const int steps = args.steps > 0 ? args.steps : (args.quick ? 30 : 600);
   const int rollouts = args.rollouts > 0 ? args.rollouts : (args.quick ? 1 : 10);
   require(args.threads >= 1, "--threads must be >= 1");
   const std::string bin = self_exe(), o = args.out;
@@ -103,7 +103,7 @@ dpga::cli::Command demo_command("demo", "the whole chain on the embedded default
   app.add_flag("--quick", args.quick, "a few minutes with small numbers (says so in its output)");
   app.add_option("--config", args.config, "model config");
   app.add_option("--episodes", args.episodes, "demonstrations (default 30, --quick 4)");
-  app.add_option("--steps", args.steps, "training steps per policy (default 3000, --quick 30)");
+  app.add_option("--steps", args.steps, "training steps per policy (default 600, --quick 30)");
   app.add_option("--rollouts", args.rollouts, "rollouts per condition (default 10, --quick 1)");
   app.add_option("--threads", args.threads, "threads for training and evaluation");
   app.callback(run);

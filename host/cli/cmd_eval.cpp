@@ -150,6 +150,8 @@ void run() {
     }
     require(args.track_noise == 0 || pol->info().kind == "float",
             "--track-noise is not supported for .dpga models (the target keeps its overrides)");
+    require(ro.correction == eval::Correction::kNone || pol->info().uses_overrides,
+            p + " (" + pol->info().variant + ") takes no keypoints: --correct needs a DP-GA or MOP policy");
     if (!first) first = std::move(pol);
   }
   {
@@ -218,7 +220,7 @@ dpga::cli::Command eval_command("eval", "closed-loop rollouts in simulation: suc
   app.add_option("--cameras", args.cameras, "cameras the evaluation must use (checked against each model)");
   app.add_option("--rollouts", args.rollouts, "rollouts per condition (world positions cycle)");
   app.add_option("--seed", args.seed, "evaluation seed (env, click noise, sampler noise)");
-  app.add_option("--threads", args.threads, "worker threads (results do not depend on it)");
+  app.add_option("--threads", args.threads, "parallel rollouts (forked worker processes; results do not depend on it)");
   app.add_option("--correct", args.correct, "first-frame correction: none | oracle | interactive");
   app.add_option("--override", args.override_spec,
                  "corrected keypoints: names or indices, optional @camera; all | dynamic | static");
