@@ -3,8 +3,9 @@
 // frame of camera 0; medians over all tracked (keypoint, frame) pairs must satisfy the same
 // bounds as on the synthetic sequences: disagreement <= 0.25 px and error vs the projected
 // truth no more than 0.2 px worse than OpenCV's.
-// Dataset: $DPGA_TRACKER_DATASET, else tests/golden/tracker_episodes.h5; skipped, with the
-// reason, when neither exists (no recorded dataset is committed yet: `dpga record` is pending).
+// Episodes: the dataset at $DPGA_TRACKER_DATASET when set (any `dpga record` file), else one
+// expert demonstration per task (ring, cable, particle; demo split, seed 0) recorded here with
+// the simulator, so the comparison always runs on real recordings, in CI too.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -20,12 +21,20 @@
 
 #include "data/dataset.h"
 #include "dpga/dpga.h"
+#include "sim/record.h"
 
 namespace {
 
-std::string dataset_path() {
-  if (const char* env = std::getenv("DPGA_TRACKER_DATASET")) return env;
-  return "tests/golden/tracker_episodes.h5";
+std::vector<dpga::data::Episode> recorded_episodes() {
+  if (const char* env = std::getenv("DPGA_TRACKER_DATASET")) return dpga::data::read_dataset(env);
+  std::vector<dpga::data::Episode> eps;
+  for (const char* task : {"ring", "cable", "particle"}) {
+    dpga::sim::EpisodeRequest req;
+    req.task = task;
+    eps.push_back(dpga::sim::record_expert_episode(req));
+    dpga::data::fill_projected_truth(eps.back());
+  }
+  return eps;
 }
 
 double median(std::vector<double> v) {
@@ -36,11 +45,7 @@ double median(std::vector<double> v) {
 }  // namespace
 
 TEST(TrackerEpisodes, AgreesWithOpenCVOnRecordedEpisodes) {
-  const std::string path = dataset_path();
-  if (!std::ifstream(path).good()) {
-    GTEST_SKIP() << "no recorded dataset at " << path << " (set DPGA_TRACKER_DATASET to a `dpga record` file)";
-  }
-  const std::vector<dpga::data::Episode> episodes = dpga::data::read_dataset(path);
+  const std::vector<dpga::data::Episode> episodes = recorded_episodes();
   ASSERT_FALSE(episodes.empty());
   std::vector<double> dis, err_fx, err_cv;
   int lost_fx = 0, lost_cv = 0, total = 0;
