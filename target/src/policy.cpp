@@ -1,4 +1,4 @@
-// The policy step: tracker on the new frame (overridden dynamic keypoints) -> encoder -> override
+// The policy step: tracker on the incoming frame (overridden dynamic keypoints) -> encoder -> override
 // merge -> conditioning (docs/model-format.md 3.2) -> FiLM accumulators -> DDIM -> actions.
 #include <string.h>
 
@@ -151,7 +151,7 @@ Status policy_step(Policy* policy, const PolicyInput& input, PolicyOutput* outpu
   const fmt::Dims& dd = d;
   const uint8_t* dyn = m.blob + fmt::off::kKeypointDynamic;
 
-  // 1. Tracker: overridden dynamic keypoints follow the new frame (static ones stay). A lost
+  // 1. Tracker: overridden dynamic keypoints follow the incoming frame (static ones stay). A lost
   //    track releases its override (the keypoint reverts to the model's prediction).
   for (int32_t c = 0; c < dd.cameras; ++c) {
     bool any = false;

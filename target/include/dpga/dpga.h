@@ -123,7 +123,7 @@ Status tracker_init(Tracker* tracker, const TrackerConfig& config, void* buffer,
 Status tracker_set_reference(Tracker* tracker, const uint8_t* gray, int32_t stride);
 
 // Tracks `count` points from the reference frame to `gray`, then makes `gray` the reference.
-// next[i] is the new position (its last estimate if lost), status[i] a TrackStatus, and
+// next[i] is the updated position (its last estimate if lost), status[i] a TrackStatus, and
 // error_q8[i] (may be null) the mean |J - I| over the window at level 0 in grey levels * 256
 // (0 if the point was lost before it was computed). Points may alias (prev == next).
 Status tracker_track(Tracker* tracker, const uint8_t* gray, int32_t stride, const TrackPoint* prev,
@@ -187,7 +187,7 @@ size_t policy_tracker_buffer_size(const Model* model);
 // Leaves the policy reset without overrides.
 Status policy_init(Policy* policy, const Model* model, void* buffer, size_t size);
 
-// Starts a new episode: forgets the cached frames (the next frame is duplicated over the whole
+// Starts an episode: forgets the cached frames (the next frame is duplicated over the whole
 // obs horizon) and sets the first-frame keypoint overrides (count may be 0; camera / keypoint
 // out of range -> kErrInvalidArgument). Dynamic overridden keypoints are tracked from the next
 // frame on; static ones stay where they were clicked.
@@ -211,7 +211,7 @@ struct PolicyOutput {
   int16_t* eps_trace;       // [ddim_steps][action_horizon][action_dim] U-Net eps per DDIM step
 };
 
-// One control step on the new frame(s). Reproducible: the same model, reset, frames, states and
+// One control step on the incoming frame(s). Reproducible: the same model, reset, frames, states and
 // seeds give the same outputs bit for bit on every architecture.
 Status policy_step(Policy* policy, const PolicyInput& input, PolicyOutput* output);
 
