@@ -10,25 +10,13 @@ using nn::Tensor;
 
 template <typename T>
 DpNet<T>::DpNet(const PolicyConfig& cfg, Variant variant, uint64_t init_seed)
-    : cfg_(cfg), variant_(variant), C_(cfg.num_cameras()), E_(cfg.attention.d_model) {
+    : Base(cfg, variant) {
   require(!variant_uses_keypoints(variant), "DpNet: variant '" + variant_name(variant) + "' needs DpgaNet");
   dg_ = cfg.obs_horizon * (C_ * E_ + cfg.state_dim);
-  nn::Rng rng(init_seed, 0x5eed);
-  enc_.reserve(C_);
-  for (int c = 0; c < C_; ++c) enc_.emplace_back(cfg, rng);
-  head_ = DiffusionHead<T>(cfg, dg_, rng);
-  for (int c = 0; c < C_; ++c) enc_[c].collect(params_, "enc." + cfg.cameras[c]);
-  head_.unet.collect(params_, "unet");
-  params_.check_unique_names();
+  this->build(init_seed);
   img_.resize(C_);
   g_.resize(C_);
   dg_cam_.resize(C_);
-}
-
-template <typename T>
-void DpNet<T>::set_training(bool on) {
-  training_ = on;
-  for (auto& e : enc_) e.set_training(on);
 }
 
 template <typename T>

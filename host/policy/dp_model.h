@@ -9,46 +9,37 @@
 #include <vector>
 
 #include "policy/global_enc.h"
-#include "policy/policy_net.h"
+#include "policy/encoder_head_net.h"
 
 namespace dpga::policy {
 
 template <typename T>
-class DpNet : public PolicyNet<T> {
+class DpNet : public EncoderHeadNet<T, GlobalEnc<T>> {
  public:
+  using EncoderHeadNet<T, GlobalEnc<T>>::set_training;
   DpNet(const PolicyConfig& cfg, Variant variant, uint64_t init_seed);
 
-  const PolicyConfig& config() const override { return cfg_; }
-  Variant variant() const override { return variant_; }
-  nn::ParamList<T>& params() override { return params_; }
-  void set_training(bool on) override;
-  bool training() const override { return training_; }
   LossTerms run(const Batch& batch, const StepNoise& noise, bool backward) override;
   void encode_frame(const float* images, FrameEncoding& out) override;
   void condition(const FrameEncoding* frames, const float* state, const FrameOverride* overrides,
                  float* cond) override;
-  int cond_dim() const override { return dg_; }
-  void predict_eps(const float* x, int t, const float* cond, float* eps) override {
-    head_.predict_eps(x, t, cond, eps);
-  }
-  const nn::Tensor<T>& last_cond() const override { return cond_; }
-  int64_t unet_macs() const override { return head_.unet.macs(cfg_.action_horizon); }
-  StageTimes stage_times() const override { return times_; }
-  void reset_stage_times() override { times_ = StageTimes(); }
-
-  std::vector<GlobalEnc<T>>& encoders() { return enc_; }
 
  private:
-  PolicyConfig cfg_;
-  Variant variant_;
-  StageTimes times_;
-  bool training_ = true;
-  int C_ = 0, E_ = 0, dg_ = 0;
-  std::vector<GlobalEnc<T>> enc_;
-  DiffusionHead<T> head_;
-  nn::ParamList<T> params_;
+  using Base = EncoderHeadNet<T, GlobalEnc<T>>;
+  using Base::cfg_;
+  using Base::variant_;
+  using Base::times_;
+  using Base::training_;
+  using Base::C_;
+  using Base::E_;
+  using Base::dg_;
+  using Base::enc_;
+  using Base::head_;
+  using Base::params_;
+  using Base::cond_;
+  using Base::dcond_;
   std::vector<nn::Tensor<T>> img_, g_, dg_cam_;
-  nn::Tensor<T> cond_, dcond_, img1_, g1_;
+  nn::Tensor<T> img1_, g1_;
 };
 
 }  // namespace dpga::policy

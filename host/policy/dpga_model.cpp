@@ -10,34 +10,19 @@ using nn::Tensor;
 
 template <typename T>
 DpgaNet<T>::DpgaNet(const PolicyConfig& cfg, Variant variant, uint64_t init_seed)
-    : cfg_(cfg),
-      variant_(variant),
+    : Base(cfg, variant),
       coord_(variant == Variant::kCoord),
       routing_(variant != Variant::kNoRouting),
       supervised_(variant != Variant::kNoAttnSup),
-      C_(cfg.num_cameras()),
-      K_(cfg.attention.keypoints_per_camera),
-      E_(cfg.attention.d_model) {
+      K_(cfg.attention.keypoints_per_camera) {
   require(variant_uses_keypoints(variant), "DpgaNet: variant '" + variant_name(variant) + "' has no keypoints");
   zw_ = coord_ ? 2 : E_;
   dg_ = cfg.obs_horizon * (C_ * K_ * zw_ + cfg.state_dim);
-  nn::Rng rng(init_seed, 0x5eed);
-  enc_.reserve(C_);
-  for (int c = 0; c < C_; ++c) enc_.emplace_back(cfg, rng);
-  head_ = DiffusionHead<T>(cfg, dg_, rng);
-  for (int c = 0; c < C_; ++c) enc_[c].collect(params_, "enc." + cfg.cameras[c]);
-  head_.unet.collect(params_, "unet");
-  params_.check_unique_names();
+  this->build(init_seed);
   inv_.resize(C_);
   for (auto* v : {&img_, &f_, &p_, &pgt_, &zgt_, &df_, &dp_, &dzgt_}) v->resize(C_);
   valid_.resize(C_);
   route_.resize(C_);
-}
-
-template <typename T>
-void DpgaNet<T>::set_training(bool on) {
-  training_ = on;
-  for (auto& e : enc_) e.set_training(on);
 }
 
 template <typename T>

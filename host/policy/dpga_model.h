@@ -25,53 +25,45 @@
 
 #include "policy/attn_enc.h"
 #include "policy/pinv.h"
-#include "policy/policy_net.h"
+#include "policy/encoder_head_net.h"
 
 namespace dpga::policy {
 
 template <typename T>
-class DpgaNet : public PolicyNet<T> {
+class DpgaNet : public EncoderHeadNet<T, AttnEnc<T>> {
  public:
+  using EncoderHeadNet<T, AttnEnc<T>>::set_training;
   DpgaNet(const PolicyConfig& cfg, Variant variant, uint64_t init_seed);
 
-  const PolicyConfig& config() const override { return cfg_; }
-  Variant variant() const override { return variant_; }
-  nn::ParamList<T>& params() override { return params_; }
-  void set_training(bool on) override;
-  bool training() const override { return training_; }
   LossTerms run(const Batch& batch, const StepNoise& noise, bool backward) override;
   void encode_frame(const float* images, FrameEncoding& out) override;
   void condition(const FrameEncoding* frames, const float* state, const FrameOverride* overrides,
                  float* cond) override;
-  int cond_dim() const override { return dg_; }
-  void predict_eps(const float* x, int t, const float* cond, float* eps) override {
-    head_.predict_eps(x, t, cond, eps);
-  }
-  const nn::Tensor<T>& last_cond() const override { return cond_; }
-  int64_t unet_macs() const override { return head_.unet.macs(cfg_.action_horizon); }
-  StageTimes stage_times() const override { return times_; }
-  void reset_stage_times() override { times_ = StageTimes(); }
 
   // Width of one keypoint's conditioning vector: E, or 2 for `coord`.
   int z_width() const { return zw_; }
-  std::vector<AttnEnc<T>>& encoders() { return enc_; }
-  DiffusionHead<T>& diffusion_head() { return head_; }
 
  private:
-  PolicyConfig cfg_;
-  Variant variant_;
-  StageTimes times_;
-  bool training_ = true, coord_ = false, routing_ = true, supervised_ = true;
-  int C_ = 0, K_ = 0, E_ = 0, zw_ = 0, dg_ = 0;
-  std::vector<AttnEnc<T>> enc_;
+  using Base = EncoderHeadNet<T, AttnEnc<T>>;
+  using Base::cfg_;
+  using Base::variant_;
+  using Base::times_;
+  using Base::training_;
+  using Base::C_;
+  using Base::E_;
+  using Base::dg_;
+  using Base::enc_;
+  using Base::head_;
+  using Base::params_;
+  using Base::cond_;
+  using Base::dcond_;
+  bool coord_ = false, routing_ = true, supervised_ = true;
+  int K_ = 0, zw_ = 0;
   std::vector<CoordInverse<T>> inv_;
-  DiffusionHead<T> head_;
-  nn::ParamList<T> params_;
   // Per camera: images [N, 3, H, W], f [N, K, E], p / p_gt [N, K, 2], z_gt [N, K, E], valid [N, K],
   // and the gradients of f, p, z_gt.
   std::vector<nn::Tensor<T>> img_, f_, p_, pgt_, zgt_, df_, dp_, dzgt_;
   std::vector<std::vector<uint8_t>> valid_, route_;
-  nn::Tensor<T> cond_, dcond_;
   // inference
   nn::Tensor<T> img1_, f1_, p1_, pov_, zov_;
   CoordInverse<T> inv1_;
