@@ -8,6 +8,7 @@
 #include "dpga_shared/gaussian.h"
 #include "dpga_shared/philox.h"
 #include "harness.h"
+#include "../../target/src/kernels/requant_internal.h"  // the kernels' fast requantize, checked below
 
 using namespace dpga;
 using namespace dpga::kernels;
@@ -46,6 +47,30 @@ int32_t ref_out(int32_t acc, const Requant& rq, int32_t c) {
 }
 
 int32_t g_m[64], g_s[64];
+
+// The kernels' requantize / saturating_left_shift (32-bit restatement) against fx's on every
+// shift in [-40, 40] (the caps at +-31 included) crossed with edge accumulators and multipliers,
+// then on Philox triples (raw, narrowed accumulators, in-range multipliers).
+void test_requantize_restated() {
+  const int32_t edges[] = {fx::kInt32Min, fx::kInt32Min + 1, -(1 << 30) - 1, -(1 << 30), -(1 << 30) + 1, -65537, -2,
+                           -1, 0, 1, 2, 65537, (1 << 30) - 1, 1 << 30, (1 << 30) + 1, fx::kInt32Max - 1, fx::kInt32Max};
+  int32_t mismatches = 0;
+  for (int32_t a : edges) {
+    for (int32_t s = -40; s <= 40; ++s) {
+      mismatches += detail::saturating_left_shift(a, s) != fx::saturating_left_shift(a, s);
+      for (int32_t m : edges) mismatches += detail::requantize(a, m, s) != fx::requantize(a, m, s);
+    }
+  }
+  for (uint64_t i = 0; i < 20000; ++i) {
+    const Philox4x32 b = philox_block(80, i, 1);
+    int32_t a = static_cast<int32_t>(b.v[0]), m = static_cast<int32_t>(b.v[1]);
+    if ((i & 1) != 0) a >>= b.v[3] % 31u;
+    if ((i & 2) != 0) m = static_cast<int32_t>((b.v[1] >> 1) | 0x40000000u);
+    const int32_t s = static_cast<int32_t>(b.v[2] % 81u) - 40;
+    mismatches += detail::requantize(a, m, s) != fx::requantize(a, m, s);
+  }
+  DPGA_CHECK_EQ(mismatches, 0);
+}
 
 void test_conv2d() {
   static int8_t in[9 * 11 * 5], w[8 * 3 * 3 * 5], out[5 * 6 * 8];
@@ -462,6 +487,7 @@ constexpr uint32_t kKernelsHash = 0x220e29b4u;  // x86-64
 }  // namespace
 
 int main(int argc, char** argv) {
+  test_requantize_restated();
   test_conv2d();
   test_odd_shapes();
   test_conv1d_and_transpose();

@@ -1,6 +1,7 @@
 // Elementwise kernels: add with rescaling, multiply (with row broadcast for FiLM), ReLU/clamp.
 #include "dpga/dpga.h"
 #include "dpga_shared/fixed_point.h"
+#include "requant_internal.h"
 
 namespace dpga {
 namespace kernels {
@@ -9,26 +10,33 @@ inline int32_t clamp(int32_t v, int32_t lo, int32_t hi) { return v < lo ? lo : (
 }  // namespace
 
 void add_s8(const int8_t* in1, const int8_t* in2, int32_t count, const AddParams& p, int8_t* out) {
+  // Parameters in locals: stores through int8_t* may alias p, which would reload them per element.
+  const detail::Rescale r1 = detail::make_rescale(p.multiplier1, p.shift1);
+  const detail::Rescale r2 = detail::make_rescale(p.multiplier2, p.shift2);
+  const detail::Rescale ro = detail::make_rescale(p.out_multiplier, p.out_shift);
+  const int32_t zp1 = p.zero_point1, zp2 = p.zero_point2, left = p.left_shift, zpo = p.out_zero_point;
+  const int32_t lo = p.act_min, hi = p.act_max;
   for (int32_t i = 0; i < count; ++i) {
-    const int32_t x1 = fx::requantize(fx::saturating_left_shift(in1[i] - p.zero_point1, p.left_shift), p.multiplier1, p.shift1);
-    const int32_t x2 = fx::requantize(fx::saturating_left_shift(in2[i] - p.zero_point2, p.left_shift), p.multiplier2, p.shift2);
+    const int32_t x1 = detail::rescale(r1, detail::saturating_left_shift(in1[i] - zp1, left));
+    const int32_t x2 = detail::rescale(r2, detail::saturating_left_shift(in2[i] - zp2, left));
     const int32_t sum = fx::saturate_to_int32(static_cast<int64_t>(x1) + x2);
-    const int64_t v = static_cast<int64_t>(fx::requantize(sum, p.out_multiplier, p.out_shift)) + p.out_zero_point;
-    out[i] = static_cast<int8_t>(clamp(static_cast<int32_t>(fx::saturate_to_int32(v)), p.act_min, p.act_max));
+    const int32_t v = detail::rescale(ro, sum);
+    out[i] = static_cast<int8_t>(clamp(fx::saturate_to_int32(static_cast<int64_t>(v) + zpo), lo, hi));
   }
 }
 
 void mul_s8(const int8_t* in1, int32_t zero_point1, const int8_t* in2, int32_t zero_point2, int32_t rows,
             int32_t cols, int32_t in2_row_stride, int32_t multiplier, int32_t shift, int32_t out_zero_point,
             int32_t act_min, int32_t act_max, int8_t* out) {
+  const detail::Rescale rs = detail::make_rescale(multiplier, shift);
   for (int32_t r = 0; r < rows; ++r) {
     const int8_t* a = in1 + r * cols;
     const int8_t* b = in2 + r * in2_row_stride;
     int8_t* o = out + r * cols;
     for (int32_t c = 0; c < cols; ++c) {
       const int32_t prod = (a[c] - zero_point1) * (b[c] - zero_point2);
-      const int64_t v = static_cast<int64_t>(fx::requantize(prod, multiplier, shift)) + out_zero_point;
-      o[c] = static_cast<int8_t>(clamp(static_cast<int32_t>(fx::saturate_to_int32(v)), act_min, act_max));
+      const int64_t v = static_cast<int64_t>(detail::rescale(rs, prod)) + out_zero_point;
+      o[c] = static_cast<int8_t>(clamp(fx::saturate_to_int32(v), act_min, act_max));
     }
   }
 }

@@ -3,6 +3,7 @@
 // docs/model-format.md section 3.5 define them.
 #include "dpga/dpga.h"
 #include "dpga_shared/fixed_point.h"
+#include "requant_internal.h"
 
 namespace dpga {
 namespace kernels {
@@ -25,31 +26,34 @@ inline int64_t add_sat64(int64_t a, int64_t b) {
 void pv_s16_s8(const int16_t* p, const int8_t* v, int32_t v_zero_point, int32_t lq, int32_t lk, int32_t e,
                int32_t head, int32_t head_dim, int32_t multiplier, int32_t shift, int32_t out_zero_point, int8_t* out) {
   const int32_t c0 = head * head_dim;
+  const detail::Rescale rs = detail::make_rescale(multiplier, shift);
   for (int32_t m = 0; m < lq; ++m)
     for (int32_t n = 0; n < head_dim; ++n) {
       int32_t acc = 0;  // lk <= 256: 256 * 32767 * 255 < 2^31
       for (int32_t k = 0; k < lk; ++k) acc += p[m * lk + k] * (v[k * e + c0 + n] - v_zero_point);
-      out[m * e + c0 + n] = out8(fx::requantize(acc, multiplier, shift), out_zero_point);
+      out[m * e + c0 + n] = out8(detail::rescale(rs, acc), out_zero_point);
     }
 }
 
 void film_s8(const int8_t* h, int32_t h_zero_point, int32_t len, int32_t channels, const int16_t* scale,
              const int32_t* bias, int32_t multiplier, int32_t shift, int32_t out_zero_point, int8_t* out) {
+  const detail::Rescale rs = detail::make_rescale(multiplier, shift);
   for (int32_t t = 0; t < len; ++t)
     for (int32_t c = 0; c < channels; ++c) {
       const int64_t pre = static_cast<int64_t>(scale[c]) * (h[t * channels + c] - h_zero_point) + bias[c];
-      out[t * channels + c] = out8(fx::requantize(fx::saturate_to_int32(pre), multiplier, shift), out_zero_point);
+      out[t * channels + c] = out8(detail::rescale(rs, fx::saturate_to_int32(pre)), out_zero_point);
     }
 }
 
 void concat_s8(const int8_t* a, int32_t zp_a, int32_t m_a, int32_t s_a, int32_t ca, const int8_t* b, int32_t zp_b,
                int32_t m_b, int32_t s_b, int32_t cb, int32_t len, int32_t out_zero_point, int8_t* out) {
   const int32_t c_out = ca + cb;
+  const detail::Rescale ra = detail::make_rescale(m_a, s_a), rb = detail::make_rescale(m_b, s_b);
   for (int32_t t = 0; t < len; ++t) {
     for (int32_t c = 0; c < ca; ++c)
-      out[t * c_out + c] = out8(fx::requantize(a[t * ca + c] - zp_a, m_a, s_a), out_zero_point);
+      out[t * c_out + c] = out8(detail::rescale(ra, a[t * ca + c] - zp_a), out_zero_point);
     for (int32_t c = 0; c < cb; ++c)
-      out[t * c_out + ca + c] = out8(fx::requantize(b[t * cb + c] - zp_b, m_b, s_b), out_zero_point);
+      out[t * c_out + ca + c] = out8(detail::rescale(rb, b[t * cb + c] - zp_b), out_zero_point);
   }
 }
 
@@ -58,7 +62,7 @@ void head_q16(const int8_t* f, int32_t in_zero_point, int32_t e, const int8_t* w
   for (int32_t j = 0; j < outputs; ++j) {
     int32_t acc = bias[j];
     for (int32_t i = 0; i < e; ++i) acc += (f[i] - in_zero_point) * weights[j * e + i];
-    out[j] = fx::requantize(acc, multiplier[j], shift[j]);
+    out[j] = detail::requantize(acc, multiplier[j], shift[j]);
   }
 }
 
@@ -75,7 +79,8 @@ void override_s8(const int32_t* p, const int32_t* pinv, const int32_t* b, int32_
 
 void convert_q16_s8(const int32_t* v, int32_t count, int32_t multiplier, int32_t shift, int32_t zero_point,
                     int8_t* out) {
-  for (int32_t i = 0; i < count; ++i) out[i] = out8(fx::requantize(v[i], multiplier, shift), zero_point);
+  const detail::Rescale rs = detail::make_rescale(multiplier, shift);
+  for (int32_t i = 0; i < count; ++i) out[i] = out8(detail::rescale(rs, v[i]), zero_point);
 }
 
 void normalize_q16(const int32_t* s, const int32_t* mid, const int32_t* inv_half, int32_t count, int32_t* out) {

@@ -10,22 +10,70 @@ namespace dpga {
 namespace kernels {
 namespace detail {
 
+// fx::saturating_left_shift by comparisons instead of an int64 product.
+inline int32_t saturating_left_shift(int32_t x, int32_t shift) {
+  if (shift <= 0) return x;
+  const int left = shift > 31 ? 31 : shift;
+  const int32_t hi = fx::kInt32Max >> left;  // ~hi = kInt32Min >> left
+  return x > hi ? fx::kInt32Max : (x < ~hi ? fx::kInt32Min : static_cast<int32_t>(static_cast<uint32_t>(x) << left));
+}
+
+// fx::requantize restated for 32-bit cores, with the shift split once (a loop applies one
+// Rescale to many accumulators); the same int32 for every (acc, multiplier, shift): test_kernels
+// compares the two on edge and random inputs. fx's doubling high multiply "add +-2^30, divide
+// truncating" is floor((a m + 2^30) / 2^31) for every product (for a m < 0 the truncating
+// division of a m + 1 - 2^30 is that floor), so it is one SMLAL and two shifts instead of a 64-bit
+// division helper; the rounding right shift keeps fx's remainder-versus-threshold form (half away
+// from zero), which for right = 0 (mask 0) leaves the value unchanged without a branch.
+struct Rescale {
+  int32_t multiplier;
+  int32_t left;   // saturating left shift, 0..31
+  int32_t right;  // rounding right shift, 0..31
+  int32_t mask;   // 2^right - 1
+};
+
+inline Rescale make_rescale(int32_t multiplier, int32_t shift) {
+  Rescale r;
+  r.multiplier = multiplier;
+  r.left = shift > 0 ? (shift > 31 ? 31 : shift) : 0;
+  r.right = shift < 0 ? (shift < -31 ? 31 : -shift) : 0;
+  r.mask = static_cast<int32_t>((uint32_t{1} << r.right) - 1u);
+  return r;
+}
+
+inline int32_t rescale(const Rescale& r, int32_t acc) {
+  const int32_t a = saturating_left_shift(acc, r.left);
+  int32_t h;
+  if (a == fx::kInt32Min && r.multiplier == fx::kInt32Min) h = fx::kInt32Max;
+  else h = static_cast<int32_t>((static_cast<int64_t>(a) * r.multiplier + (int64_t{1} << 30)) >> 31);
+  const int32_t threshold = (r.mask >> 1) + static_cast<int32_t>(static_cast<uint32_t>(h) >> 31);
+  return (h >> r.right) + ((h & r.mask) > threshold ? 1 : 0);
+}
+
+inline int32_t requantize(int32_t acc, int32_t multiplier, int32_t shift) {
+  return rescale(make_rescale(multiplier, shift), acc);
+}
+
+// v + zp clamped to lo, then to hi (the reference's order), the sum taken in int64.
+inline int32_t add_zero_point_clamp(int32_t v, int32_t zp, int32_t lo, int32_t hi) {
+  int64_t s = static_cast<int64_t>(v) + zp;
+  if (s < lo) s = lo;
+  if (s > hi) s = hi;
+  return static_cast<int32_t>(s);
+}
+
 // clamp(zp + requantize(acc, m[c], s[c]), act_min, act_max), in int32 (callers narrow).
 inline int32_t output_stage(int32_t acc, const Requant& rq, int32_t channel) {
   const int32_t i = channel * rq.channel_stride;
-  int64_t v = static_cast<int64_t>(fx::requantize(acc, rq.multiplier[i], rq.shift[i])) + rq.out_zero_point;
-  if (v < rq.act_min) v = rq.act_min;
-  if (v > rq.act_max) v = rq.act_max;
-  return static_cast<int32_t>(v);
+  return add_zero_point_clamp(requantize(acc, rq.multiplier[i], rq.shift[i]), rq.out_zero_point, rq.act_min,
+                              rq.act_max);
 }
 
 // The int64 output stage (int16-activation kernels): requantize64 instead of requantize.
 inline int32_t output_stage64(int64_t acc, const Requant& rq, int32_t channel) {
   const int32_t i = channel * rq.channel_stride;
-  int64_t v = static_cast<int64_t>(fx::requantize64(acc, rq.multiplier[i], rq.shift[i])) + rq.out_zero_point;
-  if (v < rq.act_min) v = rq.act_min;
-  if (v > rq.act_max) v = rq.act_max;
-  return static_cast<int32_t>(v);
+  return add_zero_point_clamp(fx::requantize64(acc, rq.multiplier[i], rq.shift[i]), rq.out_zero_point, rq.act_min,
+                              rq.act_max);
 }
 
 }  // namespace detail
