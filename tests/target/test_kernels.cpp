@@ -102,6 +102,66 @@ void test_conv2d() {
   hash_bytes(out, sizeof out);
 }
 
+// Naive conv2d from fixed-point.md: padding reads the zero point; number of mismatching outputs.
+int32_t conv2d_mismatches(const int8_t* in, int32_t zp, const Conv2dDims& d, const int8_t* w, const int32_t* bias,
+                          const Requant& rq, const int8_t* out) {
+  int32_t mismatches = 0;
+  for (int32_t oy = 0; oy < d.out_h; ++oy)
+    for (int32_t ox = 0; ox < d.out_w; ++ox)
+      for (int32_t oc = 0; oc < d.out_c; ++oc) {
+        int32_t acc = bias != nullptr ? bias[oc] : 0;
+        for (int32_t ky = 0; ky < d.k_h; ++ky)
+          for (int32_t kx = 0; kx < d.k_w; ++kx)
+            for (int32_t ic = 0; ic < d.in_c; ++ic) {
+              const int32_t iy = oy * d.stride_h - d.pad_top + ky, ix = ox * d.stride_w - d.pad_left + kx;
+              const bool inside = iy >= 0 && iy < d.in_h && ix >= 0 && ix < d.in_w;
+              const int32_t x = inside ? in[(iy * d.in_w + ix) * d.in_c + ic] : zp;
+              acc += (x - zp) * w[((oc * d.k_h + ky) * d.k_w + kx) * d.in_c + ic];
+            }
+        mismatches += out[(oy * d.out_w + ox) * d.out_c + oc] != ref_out(acc, rq, oc);
+      }
+  return mismatches;
+}
+
+// Channel counts that are multiples of 4 (the Arm path that converts input words straight into
+// SMLAD pairs and skips taps that are padding for both outputs of a pair): odd output counts
+// (pairs straddling rows, a last single output), odd output channels, strides 1 and 2, 1-row
+// kernels (conv1d, whose padding columns are trimmed) with outputs that see only part of the
+// kernel, the largest tap count of that path (256 x 5 = 1280) and one past it (reference loop).
+void test_conv_c4_shapes() {
+  static int8_t in[8 * 264], w[7 * 5 * 264], out[35 * 7];
+  static int32_t bias[7];
+  struct Shape { int32_t in_h, in_w, in_c, out_c, k_h, k_w, stride, pad; };
+  const Shape shapes[] = {
+      {5, 7, 8, 7, 3, 3, 1, 1},   // 35 outputs: pairs straddle rows, last one single
+      {7, 5, 4, 6, 3, 3, 2, 1},   // stride 2: 4 x 3 outputs
+      {3, 3, 12, 5, 3, 3, 1, 1},  // 3 x 3: every output touches the border
+      {1, 5, 8, 7, 1, 5, 1, 2},   // conv1d k5 pad 2 on 5 positions (odd)
+      {1, 4, 16, 4, 1, 5, 1, 2},  // the U-Net's shortest level: no output sees all 5 taps
+      {1, 8, 8, 3, 1, 3, 2, 1},   // Downsample1d: k3 s2 p1
+      {1, 4, 256, 3, 1, 5, 1, 2}, // 1280 taps
+      {1, 3, 264, 3, 1, 5, 1, 2}, // 1320 taps: past the paired paths
+  };
+  int32_t mismatches = 0;
+  uint32_t stream = 60;
+  for (const Shape& sh : shapes) {
+    Conv2dDims d{sh.in_h, sh.in_w, sh.in_c, (sh.in_h + 2 * (sh.k_h > 1 ? sh.pad : 0) - sh.k_h) / sh.stride + 1,
+                 (sh.in_w + 2 * sh.pad - sh.k_w) / sh.stride + 1, sh.out_c, sh.k_h, sh.k_w, sh.stride, sh.stride,
+                 sh.k_h > 1 ? sh.pad : 0, sh.pad};
+    fill_s8(in, d.in_h * d.in_w * d.in_c, stream++);
+    fill_s8(w, d.out_c * d.k_h * d.k_w * d.in_c, stream++, -127, 127);
+    fill_s32(bias, d.out_c, stream++, 3000);
+    fill_requant(g_m, g_s, d.out_c, stream++);
+    for (int32_t c = 0; c < d.out_c; ++c) g_s[c] -= d.in_c > 64 ? 3 : 0;  // long sums: smaller scale
+    const Requant rq{g_m, g_s, 1, -3, -128, 127};
+    const int32_t zp = static_cast<int32_t>(stream % 7u) - 3;
+    conv2d_s8(in, zp, d, w, bias, rq, out);
+    mismatches += conv2d_mismatches(in, zp, d, w, bias, rq, out);
+    hash_bytes(out, static_cast<size_t>(d.out_h * d.out_w * d.out_c));
+  }
+  DPGA_CHECK_EQ(mismatches, 0);
+}
+
 // Odd channel counts and tap counts exercise every tail of the Arm DSP path (4/2/1 outputs at a
 // time, n % 4 taps): conv 7 output channels over 2x2x3 = 12 taps with stride 1, no padding, 15 outputs, and a
 // 37-input linear layer with 5 outputs.
@@ -482,13 +542,14 @@ void test_graph_ops() {
   hash_bytes(act, sizeof act);
 }
 
-constexpr uint32_t kKernelsHash = 0x220e29b4u;  // x86-64
+constexpr uint32_t kKernelsHash = 0xe36e7aefu;  // x86-64
 
 }  // namespace
 
 int main(int argc, char** argv) {
   test_requantize_restated();
   test_conv2d();
+  test_conv_c4_shapes();
   test_odd_shapes();
   test_conv1d_and_transpose();
   test_conv1d_int16_paths();

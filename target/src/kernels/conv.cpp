@@ -2,6 +2,8 @@
 // int8 per-channel weights, int32 accumulators. Reference loops: one multiply-accumulate per
 // (output, tap, input channel); padding taps are skipped, which equals reading the input zero
 // point because (zp - zp) * w = 0.
+#include <string.h>
+
 #include "dpga/dpga.h"
 #include "dot_internal.h"
 #include "requant_internal.h"
@@ -92,12 +94,133 @@ void conv2d_s8_paired(const int8_t* in, int32_t in_zero_point, const Conv2dDims&
     conv2d_one_output(d, patch_a, pairs_ab, taps, weights, bias, rq, out + pos * d.out_c);
   }
 }
+
+// in_c % 4 == 0 (every m7 layer but the stem): each group of 4 taps is 4 channels of one pixel,
+// so the patches go straight from the input words into interleaved SMLAD pairs (no int16 patch,
+// no packing pass), and taps that are padding for both outputs of a pair are not computed at all:
+// kernel rows outside the image for both, and for 1-row kernels (conv1d) also the columns.
+constexpr int32_t kMaxC4Taps = 1280;  // the largest m7 U-Net conv: 256 channels x 5 taps
+
+// Writes one output's words of the interleaved layout ({x02, x13} at dst[4g], dst[4g + 1]) for
+// `groups` groups of 4 channels of the pixel at px, or zeros where px is null (padding).
+inline void pixel_pairs(const int8_t* px, uint32_t zp_pair, int32_t groups, uint32_t* dst) {
+  if (px == nullptr) {
+    for (int32_t g = 0; g < groups; ++g, dst += 4) dst[0] = dst[1] = 0;
+    return;
+  }
+  for (int32_t g = 0; g < groups; ++g, dst += 4, px += 4) {
+    uint32_t v;
+    memcpy(&v, px, 4);
+    dst[0] = __ssub16(__sxtb16(v), zp_pair);
+    dst[1] = __ssub16(detail::sxtb16_ror8(v), zp_pair);
+  }
+}
+
+// Valid kernel range [lo, hi) of one output along one axis.
+inline void valid_taps(int32_t o, int32_t stride, int32_t pad, int32_t k, int32_t in_size, int32_t* lo, int32_t* hi) {
+  const int32_t i0 = o * stride - pad;
+  *lo = i0 < 0 ? -i0 : 0;
+  *hi = i0 + k > in_size ? in_size - i0 : k;
+}
+
+// The output stage with its parameters in registers (a store through int8_t* may alias the
+// Requant, so reading them from it would reload them for every output).
+struct OutStage {
+  const int32_t* multiplier;
+  const int32_t* shift;
+  int32_t channel_stride, zero_point, lo, hi;
+  explicit OutStage(const Requant& rq)
+      : multiplier(rq.multiplier), shift(rq.shift), channel_stride(rq.channel_stride), zero_point(rq.out_zero_point),
+        lo(rq.act_min), hi(rq.act_max) {}
+  detail::Rescale rescale_of(int32_t channel) const {
+    const int32_t i = channel * channel_stride;
+    return detail::make_rescale(multiplier[i], shift[i]);
+  }
+  int8_t s8(int32_t acc, const detail::Rescale& r) const {
+    return static_cast<int8_t>(detail::add_zero_point_clamp(detail::rescale(r, acc), zero_point, lo, hi));
+  }
+};
+
+void conv2d_s8_c4(const int8_t* in, int32_t in_zero_point, const Conv2dDims& d, const int8_t* weights,
+                  const int32_t* bias, const Requant& rq, int8_t* out) {
+  uint32_t ab[kMaxC4Taps];  // two outputs' pairs: taps words
+  const OutStage os(rq);
+  const uint32_t zp_pair = (static_cast<uint32_t>(in_zero_point) & 0xFFFFu) | (static_cast<uint32_t>(in_zero_point) << 16);
+  const int32_t groups_per_pixel = d.in_c >> 2, w_taps = d.k_h * d.k_w * d.in_c;
+  const int32_t outputs = d.out_h * d.out_w;
+  for (int32_t pos = 0; pos < outputs; pos += 2) {
+    const bool single = pos + 1 == outputs;  // odd last output: computed as a pair with itself
+    const int32_t oya = pos / d.out_w, oxa = pos % d.out_w;
+    const int32_t oyb = single ? oya : (pos + 1) / d.out_w, oxb = single ? oxa : (pos + 1) % d.out_w;
+    int32_t ya_lo, ya_hi, yb_lo, yb_hi;
+    valid_taps(oya, d.stride_h, d.pad_top, d.k_h, d.in_h, &ya_lo, &ya_hi);
+    valid_taps(oyb, d.stride_h, d.pad_top, d.k_h, d.in_h, &yb_lo, &yb_hi);
+    const int32_t ky0 = ya_lo < yb_lo ? ya_lo : yb_lo, ky1 = ya_hi > yb_hi ? ya_hi : yb_hi;
+    int32_t kx0 = 0, kx1 = d.k_w;
+    if (d.k_h == 1) {  // one kernel row: trimmed columns keep the weights contiguous
+      int32_t xa_lo, xa_hi, xb_lo, xb_hi;
+      valid_taps(oxa, d.stride_w, d.pad_left, d.k_w, d.in_w, &xa_lo, &xa_hi);
+      valid_taps(oxb, d.stride_w, d.pad_left, d.k_w, d.in_w, &xb_lo, &xb_hi);
+      kx0 = xa_lo < xb_lo ? xa_lo : xb_lo;
+      kx1 = xa_hi > xb_hi ? xa_hi : xb_hi;
+    }
+    int32_t groups = 0;
+    for (int32_t ky = ky0; ky < ky1; ++ky)
+      for (int32_t kx = kx0; kx < kx1; ++kx) {
+        const int32_t iya = oya * d.stride_h - d.pad_top + ky, ixa = oxa * d.stride_w - d.pad_left + kx;
+        const int32_t iyb = oyb * d.stride_h - d.pad_top + ky, ixb = oxb * d.stride_w - d.pad_left + kx;
+        const bool ina = iya >= 0 && iya < d.in_h && ixa >= 0 && ixa < d.in_w;
+        const bool inb = iyb >= 0 && iyb < d.in_h && ixb >= 0 && ixb < d.in_w;
+        uint32_t* dst = ab + 4 * groups;
+        pixel_pairs(ina ? in + (iya * d.in_w + ixa) * d.in_c : nullptr, zp_pair, groups_per_pixel, dst);
+        pixel_pairs(inb ? in + (iyb * d.in_w + ixb) * d.in_c : nullptr, zp_pair, groups_per_pixel, dst + 2);
+        groups += groups_per_pixel;
+      }
+    const int8_t* w0 = weights + (ky0 * d.k_w + kx0) * d.in_c;
+    int8_t* oa = out + pos * d.out_c;
+    int8_t* ob = oa + d.out_c;
+    int32_t oc = 0;
+    for (; oc + 2 <= d.out_c; oc += 2) {
+      int32_t acc[4];
+      acc[0] = acc[2] = bias != nullptr ? bias[oc] : 0;
+      acc[1] = acc[3] = bias != nullptr ? bias[oc + 1] : 0;
+      detail::dot2x2_groups(ab, groups, w0 + oc * w_taps, w_taps, acc);
+      const detail::Rescale r0 = os.rescale_of(oc), r1 = os.rescale_of(oc + 1);
+      oa[oc] = os.s8(acc[0], r0);
+      oa[oc + 1] = os.s8(acc[1], r1);
+      if (!single) {
+        ob[oc] = os.s8(acc[2], r0);
+        ob[oc + 1] = os.s8(acc[3], r1);
+      }
+    }
+    if (oc < d.out_c) {  // odd last channel: one weight row against both patches
+      int32_t a = bias != nullptr ? bias[oc] : 0, b = a;
+      const int8_t* w = w0 + oc * w_taps;
+      for (int32_t g = 0; g < groups; ++g, w += 4) {
+        uint32_t q;
+        memcpy(&q, w, 4);
+        const uint32_t we = __sxtb16(q), wo = detail::sxtb16_ror8(q);
+        a = __smlad(ab[4 * g], we, a);
+        a = __smlad(ab[4 * g + 1], wo, a);
+        b = __smlad(ab[4 * g + 2], we, b);
+        b = __smlad(ab[4 * g + 3], wo, b);
+      }
+      const detail::Rescale r = os.rescale_of(oc);
+      oa[oc] = os.s8(a, r);
+      if (!single) ob[oc] = os.s8(b, r);
+    }
+  }
+}
 }  // namespace
 #endif
 
 void conv2d_s8(const int8_t* in, int32_t in_zero_point, const Conv2dDims& d, const int8_t* weights,
                const int32_t* bias, const Requant& rq, int8_t* out) {
 #if defined(DPGA_KERNELS_SIMD32)
+  if (d.in_c % 4 == 0 && d.k_h * d.k_w * d.in_c <= kMaxC4Taps) {
+    conv2d_s8_c4(in, in_zero_point, d, weights, bias, rq, out);
+    return;
+  }
   if (d.k_h * d.k_w * d.in_c <= detail::kMaxPairedTaps) {
     conv2d_s8_paired(in, in_zero_point, d, weights, bias, rq, out);
     return;

@@ -44,8 +44,20 @@ inline Rescale make_rescale(int32_t multiplier, int32_t shift) {
 inline int32_t rescale(const Rescale& r, int32_t acc) {
   const int32_t a = saturating_left_shift(acc, r.left);
   int32_t h;
-  if (a == fx::kInt32Min && r.multiplier == fx::kInt32Min) h = fx::kInt32Max;
-  else h = static_cast<int32_t>((static_cast<int64_t>(a) * r.multiplier + (int64_t{1} << 30)) >> 31);
+  if (a == fx::kInt32Min && r.multiplier == fx::kInt32Min) {
+    h = fx::kInt32Max;
+  } else {
+#if defined(__ARM_FEATURE_DSP) && defined(__thumb2__)
+    // GCC builds this product from three multiplies when the operand comes out of the shift's
+    // branches; SMLAL onto 2^30 and the two-shift extraction are the intended 5 instructions.
+    uint32_t lo = 0x40000000u;
+    int32_t hi = 0;
+    __asm__("smlal %[lo], %[hi], %[a], %[m]" : [lo] "+r"(lo), [hi] "+r"(hi) : [a] "r"(a), [m] "r"(r.multiplier));
+    h = static_cast<int32_t>((lo >> 31) | (static_cast<uint32_t>(hi) << 1));
+#else
+    h = static_cast<int32_t>((static_cast<int64_t>(a) * r.multiplier + (int64_t{1} << 30)) >> 31);
+#endif
+  }
   const int32_t threshold = (r.mask >> 1) + static_cast<int32_t>(static_cast<uint32_t>(h) >> 31);
   return (h >> r.right) + ((h & r.mask) > threshold ? 1 : 0);
 }
@@ -54,12 +66,17 @@ inline int32_t requantize(int32_t acc, int32_t multiplier, int32_t shift) {
   return rescale(make_rescale(multiplier, shift), acc);
 }
 
-// v + zp clamped to lo, then to hi (the reference's order), the sum taken in int64.
+// v + zp clamped to lo, then to hi (the reference's order, on the int64 sum). Saturating the sum
+// to int32 first changes nothing because lo and hi are int32, so on Arm it is one QADD.
 inline int32_t add_zero_point_clamp(int32_t v, int32_t zp, int32_t lo, int32_t hi) {
-  int64_t s = static_cast<int64_t>(v) + zp;
+#if defined(__ARM_FEATURE_DSP)
+  int32_t s = __builtin_arm_qadd(v, zp);
+#else
+  int32_t s = fx::saturate_to_int32(static_cast<int64_t>(v) + zp);
+#endif
   if (s < lo) s = lo;
   if (s > hi) s = hi;
-  return static_cast<int32_t>(s);
+  return s;
 }
 
 // clamp(zp + requantize(acc, m[c], s[c]), act_min, act_max), in int32 (callers narrow).
