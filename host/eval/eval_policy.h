@@ -11,9 +11,9 @@
 //   StepResult r = p->act(frame_t, seed);              // action chunk + keypoints
 //   p->track(frame);                                   // frames between policy calls
 //
-// A lost track keeps the keypoint at its last tracked position in the float policy (counted in
-// lost_frames); the target library releases the override instead (its documented behaviour) and
-// the loss is counted the same way.
+// A lost track keeps the keypoint at its last tracked position and is tracked on from there, in
+// both implementations (the target library's documented behaviour, mirrored by the float one);
+// each lost keypoint-frame is counted in lost_track_frames().
 #include <cstdint>
 #include <memory>
 #include <string>

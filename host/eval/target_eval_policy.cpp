@@ -90,11 +90,16 @@ class TargetEvalPolicy : public EvalPolicy {
     lost_ = 0;
   }
 
-  // The target API tracks only inside policy_step, so frames between policy calls are not
-  // tracked (the next policy_step tracks across the gap).
-  void track(const Frame& f) override { check(f); }
+  // Frames between policy calls go through policy_track (the tracker only), the history frame
+  // through policy_observe (tracker + encoder), exactly as a controller's loop would.
+  void track(const Frame& f) override {
+    check(f);
+    const Status s = policy_track(&policy_, f.rgb.data(), tracked_.data(), status_.data());
+    require(s == kOk, std::string("policy_track: ") + status_name(s));
+    count_lost();
+  }
 
-  void observe(const Frame& f) override { step(f, 0); }
+  void observe(const Frame& f) override { step(f, 0, false); }
 
   StepResult act(const Frame& f, uint64_t seed) override {
     step(f, seed);
@@ -134,23 +139,26 @@ class TargetEvalPolicy : public EvalPolicy {
                                                       std::to_string(info_.cameras.size()));
     require(static_cast<int>(f.state.size()) == info_.state_dim, "state size mismatch");
   }
-  void step(const Frame& f, uint64_t seed) {
-    check(f);
+  // One keypoint-frame per overridden dynamic keypoint whose track failed on this frame.
+  void count_lost() {
     const int C = static_cast<int>(info_.cameras.size()), K = info_.keypoints;
+    int total = 0;
+    for (int i = 0; i < C * K; ++i) total += policy_.lost_count[i / K][i % K];
+    lost_ = total;
+  }
+  void step(const Frame& f, uint64_t seed, bool sample = true) {
+    check(f);
     std::vector<int32_t> state(f.state.size());
     for (size_t i = 0; i < state.size(); ++i) state[i] = to_q16(f.state[i]);
-    int32_t before[fmt::kMaxCameras][fmt::kMaxKeypoints];
-    std::memcpy(before, policy_.overridden, sizeof before);
     PolicyInput in{f.rgb.data(), state.data(), seed};
     PolicyOutput out{};
     out.actions = actions_.data();
     out.keypoints_px = kp_.data();
     out.tracked_px = tracked_.data();
     out.track_status = status_.data();
-    const Status s = policy_step(&policy_, in, &out);
-    require(s == kOk, std::string("policy_step: ") + status_name(s));
-    for (int i = 0; i < C * K; ++i)
-      if (before[i / K][i % K] && !policy_.overridden[i / K][i % K]) ++lost_;  // released on loss
+    const Status s = sample ? policy_step(&policy_, in, &out) : policy_observe(&policy_, in, &out);
+    require(s == kOk, std::string(sample ? "policy_step: " : "policy_observe: ") + status_name(s));
+    count_lost();
   }
 
   Aligned blob_, arena_, trk_;

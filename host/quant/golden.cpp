@@ -1,11 +1,13 @@
 #include "quant/golden.h"
 
+#include <cstdio>
 #include <fstream>
 #include <iterator>
 
 #include "dpga_shared/crc32.h"
 #include "dpga_shared/little_endian.h"
 #include "nn/rng.h"
+#include "quant/int_policy.h"
 #include "quant/int_reference.h"
 #include "quant/quantize.h"
 #include "util/error.h"
@@ -94,94 +96,168 @@ GoldenSet read_golden_file(const std::string& path) {
   return parse_golden(std::vector<uint8_t>((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>()));
 }
 
-GoldenSet make_golden(const QuantizedModel& m, const std::vector<uint8_t>& blob, const GoldenOptions& opt) {
-  require(opt.cases >= 1 && opt.frames >= 1, "golden: need at least one case and one frame");
+namespace {
+
+std::string ep_prefix(int e) { return "ep" + std::to_string(e) + "/"; }
+std::string call_prefix(int e, int j) {
+  char b[32];
+  std::snprintf(b, sizeof b, "ep%d/c%02d/", e, j);
+  return b;
+}
+
+}  // namespace
+
+std::vector<GoldenFrame> synthetic_golden_frames(const fmt::Dims& d, int count, uint64_t seed) {
+  std::vector<GoldenFrame> out;
+  nn::Rng rng(seed, 0x5f4a);
+  for (const PolicySample& s : synthetic_samples(d, (count + d.obs_horizon - 1) / d.obs_horizon, seed))
+    for (const auto& f : s.frames) {
+      if (static_cast<int>(out.size()) >= count) break;
+      GoldenFrame g;
+      g.rgb = f;
+      for (int i = 0; i < d.state_dim; ++i) g.state_q16.push_back(static_cast<int32_t>((rng.uniform() * 2 - 1) * 65536));
+      for (int k = 0; k < d.cameras * d.keypoints; ++k) {
+        g.label_px.push_back(static_cast<int32_t>(rng.uniform() * (d.image_width - 1) * 65536));
+        g.label_px.push_back(static_cast<int32_t>(rng.uniform() * (d.image_height - 1) * 65536));
+      }
+      out.push_back(std::move(g));
+    }
+  return out;
+}
+
+GoldenInputs plan_golden_episodes(const fmt::Dims& d, std::vector<GoldenFrame> frames, uint64_t seed) {
+  constexpr int kEpisodes = 7;
+  const uint8_t pattern[] = {kCallStep, kCallTrack, kCallTrack, kCallObserve, kCallStep, kCallTrack, kCallObserve, kCallStep};
+  const int N = static_cast<int>(sizeof pattern), K = d.keypoints, C = d.cameras;
+  require(static_cast<int>(frames.size()) >= kEpisodes + N - 1,
+          "golden: need at least " + std::to_string(kEpisodes + N - 1) + " frames");
+  GoldenInputs in;
+  in.frames = std::move(frames);
+  nn::Rng rng(seed, 0x601d);
+  auto offset = [&](double r) { return static_cast<int32_t>((rng.uniform() * 2 - 1) * r * 65536); };
+  for (int e = 0; e < kEpisodes; ++e) {
+    GoldenEpisode ep;
+    for (int j = 0; j < N; ++j) {
+      const int f = e + j;
+      ep.frame_ids.push_back(f);
+      ep.calls.push_back(pattern[j]);
+      std::vector<int32_t> st = in.frames[f].state_q16;
+      if (e == 5) st[0] = INT32_MAX, st[1] = INT32_MIN, st[d.state_dim - 1] = INT32_MAX;  // saturates
+      ep.state_q16.insert(ep.state_q16.end(), st.begin(), st.end());
+      ep.seeds.push_back(static_cast<int64_t>(rng.next_u64()));
+    }
+    const std::vector<int32_t>& lab = in.frames[e].label_px;
+    for (int c = 0; c < C; ++c)
+      for (int k = 0; k < K; ++k) {
+        // Keypoint 0 of each camera is the task's dynamic one in every task (docs/sim.md).
+        const bool first = k == 0, pick = e == 1 || e == 5 ? first : e == 2 ? !first : e == 3 || e == 4 || e == 6;
+        if (!pick) continue;
+        int32_t x = lab[2 * (c * K + k)], y = lab[2 * (c * K + k) + 1];
+        if (e == 2 || e == 3) x += offset(3), y += offset(3);                       // a person's click
+        if (e == 4) x = k % 2 == 0 ? -5 * 65536 : (d.image_width + 7) * 65536, y = (d.image_height + 3) * 65536;
+        if (e == 6) x = static_cast<int32_t>(rng.uniform() * (d.image_width - 1) * 65536),
+                    y = static_cast<int32_t>(rng.uniform() * (d.image_height - 1) * 65536);  // anywhere
+        ep.clicks.insert(ep.clicks.end(), {c, k, x, y});
+      }
+    in.episodes.push_back(std::move(ep));
+  }
+  return in;
+}
+
+GoldenSet make_golden(const QuantizedModel& m, const std::vector<uint8_t>& blob, const GoldenInputs& in) {
   const fmt::Dims& d = m.dims;
-  const IntReference ref(m);
   GoldenSet g;
   g["model/crc32"] = GoldenArray{fmt::kI64, {static_cast<int64_t>(crc32(blob.data(), blob.size()))}};
   g["model/bytes"] = GoldenArray{fmt::kI64, {static_cast<int64_t>(blob.size())}};
-  g["meta/cases"] = GoldenArray{fmt::kI32, {opt.cases}};
-  g["meta/frames"] = GoldenArray{fmt::kI32, {opt.frames}};
-  // Frame pool: synthetic scenes (each sample's To frames flattened into the pool).
-  std::vector<std::vector<uint8_t>> pool;
-  for (const PolicySample& s : synthetic_samples(d, (opt.frames + d.obs_horizon - 1) / d.obs_horizon, opt.seed))
-    for (const auto& f : s.frames)
-      if (static_cast<int>(pool.size()) < opt.frames) pool.push_back(f);
-  std::vector<FrameTrace> traces;
-  for (int f = 0; f < opt.frames; ++f) {
+  g["meta/frames"] = GoldenArray{fmt::kI32, {static_cast<int64_t>(in.frames.size())}};
+  g["meta/episodes"] = GoldenArray{fmt::kI32, {static_cast<int64_t>(in.episodes.size())}};
+  const size_t image_bytes = static_cast<size_t>(d.image_width) * d.image_height * 3;
+  for (size_t f = 0; f < in.frames.size(); ++f) {
     const std::string p = "frame" + std::to_string(f) + "/";
-    g[p + "image"] = arr(fmt::kU8, pool[f]);
-    traces.push_back(ref.encode_frame(pool[f].data()));
-    for (int c = 0; c < d.cameras; ++c) {
-      const CameraTrace& t = traces.back().cameras[c];
-      const std::string q = p + "cam" + std::to_string(c) + "/";
-      g[q + "stem"] = arr(fmt::kI8, t.stem);
-      g[q + "backbone"] = arr(fmt::kI8, t.backbone);
-      g[q + "tokens"] = arr(fmt::kI8, t.tokens);
-      for (size_t l = 0; l < t.encoder_layers.size(); ++l) g[q + "encoder" + std::to_string(l)] = arr(fmt::kI8, t.encoder_layers[l]);
-      g[q + "memory_pos"] = arr(fmt::kI8, t.memory_pos);
-      for (size_t l = 0; l < t.decoder_layers.size(); ++l) g[q + "decoder" + std::to_string(l)] = arr(fmt::kI8, t.decoder_layers[l]);
+    require(in.frames[f].rgb.size() == image_bytes * d.cameras, "golden: frame " + std::to_string(f) + " has the wrong size");
+    g[p + "image"] = arr(fmt::kU8, in.frames[f].rgb);
+    g[p + "state_q16"] = arr(fmt::kI32, in.frames[f].state_q16);
+    g[p + "label_px_q16"] = arr(fmt::kI32, in.frames[f].label_px);
+  }
+  IntPolicy pol(m);
+  int steps = 0;
+  for (size_t e = 0; e < in.episodes.size(); ++e) {
+    const GoldenEpisode& ep = in.episodes[e];
+    const std::string p = ep_prefix(static_cast<int>(e));
+    g[p + "frame_ids"] = arr(fmt::kI32, ep.frame_ids);
+    g[p + "calls"] = arr(fmt::kU8, ep.calls);
+    g[p + "state_q16"] = arr(fmt::kI32, ep.state_q16);
+    g[p + "seeds"] = GoldenArray{fmt::kI64, ep.seeds};
+    g[p + "clicks"] = arr(fmt::kI32, ep.clicks);
+    std::vector<IntClick> clicks;
+    for (size_t i = 0; i + 3 < ep.clicks.size(); i += 4)
+      clicks.push_back({ep.clicks[i], ep.clicks[i + 1], ep.clicks[i + 2], ep.clicks[i + 3]});
+    pol.reset(clicks);
+    for (size_t j = 0; j < ep.calls.size(); ++j) {
+      const GoldenFrame& fr = in.frames.at(ep.frame_ids[j]);
+      std::vector<const uint8_t*> rgb;
+      for (int c = 0; c < d.cameras; ++c) rgb.push_back(fr.rgb.data() + c * image_bytes);
+      const int32_t* state = ep.state_q16.data() + j * d.state_dim;
+      const uint8_t call = ep.calls[j];
+      const IntStepTrace t = call == kCallTrack     ? pol.track(rgb)
+                             : call == kCallObserve ? pol.observe(rgb, state)
+                                                    : pol.step(rgb, state, static_cast<uint64_t>(ep.seeds[j]));
+      const std::string q = call_prefix(static_cast<int>(e), static_cast<int>(j));
+      g[q + "tracked_px_q16"] = arr(fmt::kI32, t.tracked_px);
+      g[q + "track_status"] = arr(fmt::kU8, t.track_status);
+      g[q + "lost_count"] = arr(fmt::kI32, t.lost_count);
+      if (call == kCallTrack) continue;
+      g[q + "keypoints_unit_q16"] = arr(fmt::kI32, t.keypoints_unit);
+      g[q + "keypoints_px_q16"] = arr(fmt::kI32, t.keypoints_px);
       g[q + "features"] = arr(fmt::kI8, t.features);
-      g[q + "keypoints_unit_q16"] = arr(fmt::kI32, t.keypoints_q16);
-      std::vector<int32_t> px(t.keypoints_q16.size());
-      for (size_t i = 0; i < px.size(); ++i)
-        px[i] = unit_to_pixel_q16(t.keypoints_q16[i], i % 2 == 0 ? d.image_width : d.image_height);
-      g[q + "keypoints_px_q16"] = arr(fmt::kI32, px);
-    }
-  }
-  nn::Rng rng(opt.seed, 0x601d);
-  const int CK = d.cameras * d.keypoints;
-  for (int ci = 0; ci < opt.cases; ++ci) {
-    char buf[16];
-    std::snprintf(buf, sizeof buf, "case%02d/", ci);
-    const std::string p = buf;
-    std::vector<int32_t> ids(d.obs_horizon);
-    for (int o = 0; o < d.obs_horizon; ++o) ids[o] = static_cast<int32_t>((ci + o) % opt.frames);
-    std::vector<FrameTrace> fr;
-    for (int id : ids) fr.push_back(traces[id]);
-    // Raw state in Q16: within the limits mostly, extreme (saturating) on case 3.
-    std::vector<int32_t> state(static_cast<size_t>(d.obs_horizon) * d.state_dim);
-    for (int32_t& s : state) s = static_cast<int32_t>((rng.uniform() * 6 - 3) * 65536);
-    if (ci == 3) state[0] = INT32_MAX, state[1] = INT32_MIN;
-    const uint64_t seed = rng.next_u64();
-    std::vector<KeypointOverride> ov;
-    std::vector<int32_t> mask_all, unit_all;
-    if (ci % 2 == 1) {
-      ov.resize(d.obs_horizon);
-      for (int o = 0; o < d.obs_horizon; ++o) {
-        ov[o].mask.assign(CK, 0);
-        ov[o].unit_q16.assign(2 * CK, 0);
-        for (int k = 0; k < CK; ++k) {
-          ov[o].mask[k] = (k + ci / 2) % 2 == 0 ? 1 : 0;  // a subset of the keypoints
-          // A click in pixels (sometimes outside the image: clamped), converted to unit Q16.
-          const double px = rng.uniform() * 1.2 * d.image_width - 0.1 * d.image_width;
-          const double py = rng.uniform() * 1.2 * d.image_height - 0.1 * d.image_height;
-          ov[o].unit_q16[2 * k] = pixel_to_unit_q16(static_cast<int32_t>(px * 65536), d.image_width);
-          ov[o].unit_q16[2 * k + 1] = pixel_to_unit_q16(static_cast<int32_t>(py * 65536), d.image_height);
-        }
-        mask_all.insert(mask_all.end(), ov[o].mask.begin(), ov[o].mask.end());
-        unit_all.insert(unit_all.end(), ov[o].unit_q16.begin(), ov[o].unit_q16.end());
+      if (call != kCallStep) continue;
+      ++steps;
+      g[q + "mish_cond"] = arr(fmt::kI8, t.mish_cond);
+      g[q + "x_init"] = arr(fmt::kI16, t.sample.x_init);
+      for (int k = 0; k < d.ddim_steps; ++k) {
+        g[q + "eps" + std::to_string(k)] = arr(fmt::kI16, t.sample.eps[k]);
+        g[q + "x" + std::to_string(k)] = arr(fmt::kI16, t.sample.x[k]);
       }
+      g[q + "actions_q16"] = arr(fmt::kI32, t.sample.actions_q16);
     }
-    std::vector<int8_t> merged;
-    const std::vector<int8_t> mg = ref.condition(fr.data(), state.data(), ov.empty() ? nullptr : ov.data(), &merged);
-    const SampleTrace st = ref.sample(mg, seed);
-    g[p + "frame_ids"] = arr(fmt::kI32, ids);
-    g[p + "state_q16"] = arr(fmt::kI32, state);
-    g[p + "seed"] = GoldenArray{fmt::kI64, {static_cast<int64_t>(seed)}};
-    g[p + "override_mask"] = arr(fmt::kU8, mask_all);
-    g[p + "override_unit_q16"] = arr(fmt::kI32, unit_all);
-    g[p + "merged_z"] = arr(fmt::kI8, merged);
-    g[p + "mish_cond"] = arr(fmt::kI8, mg);
-    g[p + "x_init"] = arr(fmt::kI16, st.x_init);
-    for (int k = 0; k < d.ddim_steps; ++k) {
-      g[p + "eps" + std::to_string(k)] = arr(fmt::kI16, st.eps[k]);
-      g[p + "x" + std::to_string(k)] = arr(fmt::kI16, st.x[k]);
-    }
-    g[p + "actions_q16"] = arr(fmt::kI32, st.actions_q16);
   }
+  g["meta/steps"] = GoldenArray{fmt::kI32, {steps}};
   return g;
+}
+
+GoldenInputs golden_inputs(const GoldenSet& g) {
+  auto get = [&](const std::string& name) -> const std::vector<int64_t>& {
+    const auto it = g.find(name);
+    require(it != g.end(), "golden: record '" + name + "' missing");
+    return it->second.values;
+  };
+  auto i32 = [&](const std::string& name) {
+    const auto& v = get(name);
+    return std::vector<int32_t>(v.begin(), v.end());
+  };
+  GoldenInputs in;
+  const int F = static_cast<int>(get("meta/frames").at(0)), E = static_cast<int>(get("meta/episodes").at(0));
+  for (int f = 0; f < F; ++f) {
+    const std::string p = "frame" + std::to_string(f) + "/";
+    GoldenFrame fr;
+    const auto& img = get(p + "image");
+    fr.rgb.assign(img.begin(), img.end());
+    fr.state_q16 = i32(p + "state_q16");
+    fr.label_px = i32(p + "label_px_q16");
+    in.frames.push_back(std::move(fr));
+  }
+  for (int e = 0; e < E; ++e) {
+    const std::string p = ep_prefix(e);
+    GoldenEpisode ep;
+    ep.frame_ids = i32(p + "frame_ids");
+    const auto& calls = get(p + "calls");
+    ep.calls.assign(calls.begin(), calls.end());
+    ep.state_q16 = i32(p + "state_q16");
+    ep.seeds = get(p + "seeds");
+    ep.clicks = i32(p + "clicks");
+    in.episodes.push_back(std::move(ep));
+  }
+  return in;
 }
 
 }  // namespace dpga::quant

@@ -124,6 +124,7 @@ Status policy_reset(Policy* policy, const KeypointOverride* overrides, int32_t c
   memset(policy->overridden, 0, sizeof policy->overridden);
   memset(policy->override_px, 0, sizeof policy->override_px);
   memset(policy->track_status, 0, sizeof policy->track_status);
+  memset(policy->lost_count, 0, sizeof policy->lost_count);
   const int32_t wmax = (d.image_width - 1) * 65536, hmax = (d.image_height - 1) * 65536;
   for (int32_t i = 0; i < count; ++i) {
     const KeypointOverride& o = overrides[i];
@@ -134,31 +135,34 @@ Status policy_reset(Policy* policy, const KeypointOverride* overrides, int32_t c
     policy->override_px[o.camera][o.keypoint] = p;
   }
   policy->frames = 0;
+  policy->tracked_frames = 0;
   return kOk;
 }
 
-Status policy_step(Policy* policy, const PolicyInput& input, PolicyOutput* output) {
-  if (policy == nullptr || output == nullptr || input.rgb == nullptr || input.state == nullptr ||
-      output->actions == nullptr)
-    return kErrNullPointer;
+namespace {
+
+Status check_frame(const Policy* policy, const uint8_t* const* rgb) {
+  if (policy == nullptr || rgb == nullptr) return kErrNullPointer;
   if (policy->magic != detail::kPolicyMagic || !model_ready(policy->model)) return kErrNotInitialized;
+  for (int32_t c = 0; c < policy->model->dims.cameras; ++c)
+    if (rgb[c] == nullptr) return kErrNullPointer;
+  return kOk;
+}
+
+// Overridden dynamic keypoints follow the incoming frame; static ones stay where they were
+// clicked. The first frame after a reset only sets the reference. A lost track keeps the
+// override at its last tracked position (the status says so) and is tracked on from there.
+Status track_frame(Policy* policy, const uint8_t* const* rgb) {
   const Model& m = *policy->model;
   const fmt::Dims& d = m.dims;
-  for (int32_t c = 0; c < d.cameras; ++c)
-    if (input.rgb[c] == nullptr) return kErrNullPointer;
-  const detail::ArenaPlan plan = detail::plan_of(m);
-  const int32_t W = d.image_width, H = d.image_height, K = d.keypoints, E = d.d_model;
-  const fmt::Dims& dd = d;
+  const int32_t W = d.image_width, H = d.image_height, K = d.keypoints;
   const uint8_t* dyn = m.blob + fmt::off::kKeypointDynamic;
-
-  // 1. Tracker: overridden dynamic keypoints follow the incoming frame (static ones stay). A lost
-  //    track releases its override (the keypoint reverts to the model's prediction).
-  for (int32_t c = 0; c < dd.cameras; ++c) {
+  for (int32_t c = 0; c < d.cameras; ++c) {
     bool any = false;
     for (int32_t k = 0; k < K; ++k) any = any || (policy->overridden[c][k] && dyn[4 * c + k]);
     if (!any) continue;
-    rgb_to_gray(input.rgb[c], W, H, 3 * W, policy->gray[c], W);
-    if (policy->frames == 0) {
+    rgb_to_gray(rgb[c], W, H, 3 * W, policy->gray[c], W);
+    if (policy->tracked_frames == 0) {
       tracker_set_reference(&policy->trackers[c], policy->gray[c], W);
       continue;
     }
@@ -171,11 +175,21 @@ Status policy_step(Policy* policy, const PolicyInput& input, PolicyOutput* outpu
       if (!policy->overridden[c][k] || !dyn[4 * c + k]) continue;
       policy->track_status[c][k] = st[k];
       if (st[k] == kTrackOk) policy->override_px[c][k] = pts[k];
-      else policy->overridden[c][k] = 0;
+      else ++policy->lost_count[c][k];
     }
   }
+  ++policy->tracked_frames;
+  return kOk;
+}
 
-  // 2. Encoder per camera into the newest features slot (older slots shift down by one).
+// Encoder per camera into the newest features slot (older slots shift down by one), then the
+// override merge and the conditioning segment of this frame; at reset the first frame fills the
+// whole horizon.
+void encode_frame(Policy* policy, const PolicyInput& input, PolicyOutput* output) {
+  const Model& m = *policy->model;
+  const fmt::Dims& d = m.dims;
+  const detail::ArenaPlan plan = detail::plan_of(m);
+  const int32_t W = d.image_width, H = d.image_height, K = d.keypoints, E = d.d_model;
   const uint32_t slot_bytes = uint32_t(E + 8), frame_bytes = uint32_t(d.cameras * K) * slot_bytes;
   uint8_t* slots = m.arena + plan.features;
   const int32_t seg = d.cond_step_width();
@@ -193,6 +207,7 @@ Status policy_step(Policy* policy, const PolicyInput& input, PolicyOutput* outpu
       uint8_t* slot = newest + uint32_t(c * K + k) * slot_bytes;
       memcpy(slot, f + k * E, size_t(E));
       memcpy(slot + E, p + 2 * k, 8);
+      if (output == nullptr) continue;
       if (output->features) memcpy(output->features + (c * K + k) * E, f + k * E, size_t(E));
       const int32_t i = 2 * (c * K + k);
       if (output->keypoints_unit) {
@@ -203,11 +218,8 @@ Status policy_step(Policy* policy, const PolicyInput& input, PolicyOutput* outpu
         output->keypoints_px[i] = unit_to_pixel_q16(p[2 * k], W);
         output->keypoints_px[i + 1] = unit_to_pixel_q16(p[2 * k + 1], H);
       }
-      if (output->tracked_px) output->tracked_px[c * K + k] = policy->overridden[c][k] ? policy->override_px[c][k] : TrackPoint{0, 0};
-      if (output->track_status) output->track_status[c * K + k] = policy->track_status[c][k];
     }
   }
-  // 3. Override merge + conditioning; at reset the first frame fills the whole horizon.
   build_segment(m, *policy, input.state);
   if (policy->frames == 0)
     for (int32_t o = 0; o + 1 < d.obs_horizon; ++o) {
@@ -215,7 +227,47 @@ Status policy_step(Policy* policy, const PolicyInput& input, PolicyOutput* outpu
       memcpy(slots + uint32_t(o) * frame_bytes, newest, frame_bytes);
     }
   ++policy->frames;
-  // 4. Sampler and actions.
+}
+
+void report_tracks(const Policy& policy, TrackPoint* tracked_px, uint8_t* track_status) {
+  const fmt::Dims& d = policy.model->dims;
+  for (int32_t c = 0; c < d.cameras; ++c)
+    for (int32_t k = 0; k < d.keypoints; ++k) {
+      const int32_t i = c * d.keypoints + k;
+      if (tracked_px) tracked_px[i] = policy.overridden[c][k] ? policy.override_px[c][k] : TrackPoint{0, 0};
+      if (track_status) track_status[i] = policy.track_status[c][k];
+    }
+}
+
+}  // namespace
+
+Status policy_track(Policy* policy, const uint8_t* const* rgb, TrackPoint* tracked_px, uint8_t* track_status) {
+  const Status s = check_frame(policy, rgb);
+  if (s != kOk) return s;
+  const Status t = track_frame(policy, rgb);
+  if (t != kOk) return t;
+  report_tracks(*policy, tracked_px, track_status);
+  return kOk;
+}
+
+Status policy_observe(Policy* policy, const PolicyInput& input, PolicyOutput* output) {
+  const Status s = check_frame(policy, input.rgb);
+  if (s != kOk) return s;
+  if (input.state == nullptr) return kErrNullPointer;
+  const Status t = track_frame(policy, input.rgb);
+  if (t != kOk) return t;
+  encode_frame(policy, input, output);
+  if (output) report_tracks(*policy, output->tracked_px, output->track_status);
+  return kOk;
+}
+
+Status policy_step(Policy* policy, const PolicyInput& input, PolicyOutput* output) {
+  if (output == nullptr || output->actions == nullptr) return kErrNullPointer;
+  const Status s = policy_observe(policy, input, output);
+  if (s != kOk) return s;
+  const Model& m = *policy->model;
+  const fmt::Dims& d = m.dims;
+  const detail::ArenaPlan plan = detail::plan_of(m);
   detail::film_accumulate(m);
   detail::ddim_sample(m, input.seed, output->eps_trace);
   const int16_t* x = detail::arena_i16(m, plan.x);

@@ -16,6 +16,16 @@ foreach(src ${_tests})
   dpga_target_test(target_test_${stem} SOURCES ${src})
 endforeach()
 
+# The bit-exactness test links the shipped model and its golden vectors (tests/golden/README.md).
+if(TARGET target_test_golden)
+  set(DPGA_GOLDEN_MODEL ${DPGA_ROOT}/models/m7_ring.dpga CACHE FILEPATH "model of the golden test")
+  set(DPGA_GOLDEN_VECTORS ${DPGA_ROOT}/tests/golden/m7_ring.golden CACHE FILEPATH "golden vectors of that model")
+  target_compile_definitions(target_test_golden PRIVATE DPGA_GOLDEN_MODEL="${DPGA_GOLDEN_MODEL}"
+                             DPGA_GOLDEN_VECTORS="${DPGA_GOLDEN_VECTORS}")
+  set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/test_golden.cpp PROPERTIES
+                              OBJECT_DEPENDS "${DPGA_GOLDEN_MODEL};${DPGA_GOLDEN_VECTORS}")
+endif()
+
 # The example firmware is a test too: it must run to the end and print its hash line.
 if(TARGET dpga_example_firmware)
   add_test(NAME target_example_firmware COMMAND dpga_example_firmware WORKING_DIRECTORY ${DPGA_ROOT})

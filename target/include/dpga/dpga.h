@@ -174,8 +174,10 @@ struct Policy {
   uint8_t* gray[fmt::kMaxCameras];
   int32_t overridden[fmt::kMaxCameras][fmt::kMaxKeypoints];  // 1 while the override holds
   TrackPoint override_px[fmt::kMaxCameras][fmt::kMaxKeypoints];
-  uint8_t track_status[fmt::kMaxCameras][fmt::kMaxKeypoints];
-  int32_t frames;  // frames encoded since the last reset
+  uint8_t track_status[fmt::kMaxCameras][fmt::kMaxKeypoints];  // of the latest tracked frame
+  int32_t lost_count[fmt::kMaxCameras][fmt::kMaxKeypoints];    // frames lost since the reset
+  int32_t frames;          // frames encoded since the last reset
+  int32_t tracked_frames;  // frames seen (tracked, observed or stepped) since the last reset
   uint32_t magic;
 };
 
@@ -187,21 +189,21 @@ size_t policy_tracker_buffer_size(const Model* model);
 // Leaves the policy reset without overrides.
 Status policy_init(Policy* policy, const Model* model, void* buffer, size_t size);
 
-// Starts an episode: forgets the cached frames (the next frame is duplicated over the whole
-// obs horizon) and sets the first-frame keypoint overrides (count may be 0; camera / keypoint
-// out of range -> kErrInvalidArgument). Dynamic overridden keypoints are tracked from the next
-// frame on; static ones stay where they were clicked.
+// Starts an episode: forgets the cached frames (the next encoded frame is duplicated over the
+// whole obs horizon) and sets the first-frame keypoint overrides (count may be 0; camera /
+// keypoint out of range -> kErrInvalidArgument). Dynamic overridden keypoints are tracked on every
+// frame passed to policy_track / policy_observe / policy_step from then on; static ones stay
+// where they were clicked. A lost track keeps the keypoint at its last tracked position (the
+// override holds), reports the TrackStatus and is tracked on from there on the next frame.
 Status policy_reset(Policy* policy, const KeypointOverride* overrides, int32_t count);
-
 struct PolicyInput {
   const uint8_t* const* rgb;  // per camera, width x height interleaved RGB, tightly packed
   const int32_t* state;       // state_dim raw joint angles / gripper, Q16 dataset units
   uint64_t seed;              // initial DDIM noise (philox stream fmt::kNoiseStream)
 };
-
 // Outputs; every pointer except actions may be null.
 struct PolicyOutput {
-  int32_t* actions;         // [action_horizon][action_dim] Q16 dataset units
+  int32_t* actions;         // [action_horizon][action_dim] Q16 dataset units (policy_step only)
   int16_t* sample;          // [action_horizon][action_dim] the final normalised sample, Q12
   int32_t* keypoints_unit;  // [cameras][keypoints][2] predicted, unit coordinates Q16
   int32_t* keypoints_px;    // [cameras][keypoints][2] predicted, pixels Q16
@@ -210,11 +212,18 @@ struct PolicyOutput {
   uint8_t* track_status;    // [cameras][keypoints] TrackStatus of overridden dynamic keypoints
   int16_t* eps_trace;       // [ddim_steps][action_horizon][action_dim] U-Net eps per DDIM step
 };
-
-// One control step on the incoming frame(s). Reproducible: the same model, reset, frames, states and
-// seeds give the same outputs bit for bit on every architecture.
+// The three calls of a control loop, one per camera frame (e.g. at 10 Hz with chunks of 16 of
+// which 8 are executed: policy_step on frames 0, 8, 16, ..., policy_observe on the frame before
+// each (the obs_horizon history) and policy_track on the others):
+//   policy_track   — the tracker only (overridden dynamic keypoints follow the frame);
+//   policy_observe — tracker + encoder: the frame enters the observation history, no sampling
+//                    (output may be null; actions / sample / eps_trace are not written);
+//   policy_step    — tracker + encoder + override merge + DDIM sampler -> the action chunk.
+// Reproducible: the same model, reset, call sequence, frames, states and seeds give the same
+// outputs bit for bit on every architecture.
+Status policy_track(Policy* policy, const uint8_t* const* rgb, TrackPoint* tracked_px, uint8_t* track_status);
+Status policy_observe(Policy* policy, const PolicyInput& input, PolicyOutput* output);
 Status policy_step(Policy* policy, const PolicyInput& input, PolicyOutput* output);
-
 // Unit <-> pixel conversions of model-format.md section 3.2 (size = image width or height).
 int32_t pixel_to_unit_q16(int32_t px_q16, int32_t size);
 int32_t unit_to_pixel_q16(int32_t unit_q16, int32_t size);
