@@ -33,8 +33,10 @@ class FloatEvalPolicy : public EvalPolicy {
                            fp_.variant() == policy::Variant::kMopPoint;
     const auto& m = fp_.meta();
     if (m.contains("seed") && m["seed"].is_number_unsigned()) info_.training_seed = m["seed"].get<uint64_t>();
-    // The checkpoint names its dataset; the dataset knows the task.
-    if (m.contains("dataset") && m["dataset"].is_string()) {
+    // An exported checkpoint states its task; otherwise it names its dataset, which knows it.
+    if (m.contains("task") && m["task"].is_string()) {
+      info_.task = m["task"].get<std::string>();
+    } else if (m.contains("dataset") && m["dataset"].is_string()) {
       const std::string ds = m["dataset"].get<std::string>();
       std::error_code ec;
       if (!ds.empty() && std::filesystem::exists(ds, ec)) {

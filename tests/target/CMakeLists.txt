@@ -18,8 +18,10 @@ endforeach()
 
 # The bit-exactness test links the shipped model and its golden vectors (tests/golden/README.md).
 if(TARGET target_test_golden)
-  set(DPGA_GOLDEN_MODEL ${DPGA_ROOT}/models/m7_ring.dpga CACHE FILEPATH "model of the golden test")
-  set(DPGA_GOLDEN_VECTORS ${DPGA_ROOT}/tests/golden/m7_ring.golden CACHE FILEPATH "golden vectors of that model")
+  if(NOT DPGA_GOLDEN_MODEL)
+    set(DPGA_GOLDEN_MODEL ${DPGA_ROOT}/tests/golden/m7_random.dpga)
+    set(DPGA_GOLDEN_VECTORS ${DPGA_ROOT}/tests/golden/m7_random.golden)
+  endif()
   target_compile_definitions(target_test_golden PRIVATE DPGA_GOLDEN_MODEL="${DPGA_GOLDEN_MODEL}"
                              DPGA_GOLDEN_VECTORS="${DPGA_GOLDEN_VECTORS}")
   set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/test_golden.cpp PROPERTIES

@@ -192,7 +192,7 @@ void run() {
   int32_t steps = 0;
   char name[64];
   for (int32_t e = 0; e < episodes; ++e) {
-    char p[16] = "ep";
+    char p[64] = "ep";
     append_u(p, uint32_t(e), 1);
     append(p, "/");
     auto rec = [&](const char* leaf) {
@@ -203,9 +203,10 @@ void run() {
     };
     const Record ids = rec("frame_ids"), calls = rec("calls"), states = rec("state_q16"), seeds = rec("seeds"),
                  clicks = rec("clicks");
-    DPGA_CHECK(ids.count > 0 && calls.count == ids.count && seeds.count == ids.count &&
-               states.count == ids.count * uint32_t(d.state_dim) && clicks.count % 4 == 0);
-    if (h::counts().failed != 0) return;
+    const bool shaped = ids.count > 0 && calls.count == ids.count && seeds.count == ids.count &&
+                        states.count == ids.count * uint32_t(d.state_dim) && clicks.count % 4 == 0;
+    DPGA_CHECK(shaped);
+    if (!shaped) return;
     KeypointOverride ov[fmt::kMaxCameras * fmt::kMaxKeypoints];
     const int32_t n_clicks = int32_t(clicks.count / 4);
     for (int32_t i = 0; i < n_clicks && i < CK; ++i) {
@@ -217,7 +218,7 @@ void run() {
     DPGA_CHECK_EQ(policy_reset(&policy, ov, n_clicks), kOk);
     for (uint32_t j = 0; j < calls.count; ++j) {
       // The frame from the pool, per camera (the pool stores [C][H][W][3]).
-      char fname[32] = "frame";
+      char fname[64] = "frame";
       append_u(fname, uint32_t(value(ids, j)), 1);
       append(fname, "/image");
       const Record img = find(fname);
@@ -264,12 +265,12 @@ void run() {
       if (call != 2) continue;
       ++steps;
       for (int32_t k = 0; k < d.ddim_steps; ++k) {
-        char leaf[8] = "eps";
+        char leaf[64] = "eps";
         append_u(leaf, uint32_t(k), 1);
         call_name(name, e, int32_t(j), leaf);
         compare(name, g_out.eps + k * TaDa, uint32_t(TaDa));
       }
-      char last[8] = "x";
+      char last[64] = "x";
       append_u(last, uint32_t(d.ddim_steps - 1), 1);
       call_name(name, e, int32_t(j), last);
       compare(name, g_out.sample, uint32_t(TaDa));
