@@ -133,6 +133,27 @@ TEST_F(TrainCli, SigkillAndResumeEqualsUninterrupted) {
   EXPECT_GT(ej.at("baseline_mse").get<double>(), 0.0);
 }
 
+// `dpga export`: EMA weights + metadata with the task, same offline results as the full
+// checkpoint, a quarter of the size, and it refuses to be resumed.
+TEST_F(TrainCli, ExportKeepsTheEmaWeightsAndTheTask) {
+  Result a = run(train("exp", ""));
+  ASSERT_EQ(a.exit_code(), 0) << a.err;
+  Result x = run("export --ckpt " + dir_ + "/exp/final.ckpt --out " + dir_ + "/exp/model.ckpt --json");
+  ASSERT_EQ(x.exit_code(), 0) << x.err;
+  const auto xj = nlohmann::json::parse(x.out);
+  EXPECT_FALSE(xj.at("task").get<std::string>().empty());
+  const auto full = std::filesystem::file_size(dir_ + "/exp/final.ckpt");
+  EXPECT_LT(xj.at("bytes").get<uint64_t>() * 3, full);
+  Result e1 = run("offline-eval --ckpt " + dir_ + "/exp/final.ckpt --data " + dir_ + "/tiny.h5 --stride 4 --json");
+  Result e2 = run("offline-eval --ckpt " + dir_ + "/exp/model.ckpt --data " + dir_ + "/tiny.h5 --stride 4 --json");
+  ASSERT_EQ(e2.exit_code(), 0) << e2.err;
+  EXPECT_EQ(nlohmann::json::parse(e1.out).at("action_mse"), nlohmann::json::parse(e2.out).at("action_mse"));
+  std::filesystem::create_directories(dir_ + "/exp2");
+  std::filesystem::copy_file(dir_ + "/exp/model.ckpt", dir_ + "/exp2/last.ckpt");
+  expect_one_line_error(run(train("exp2", "--resume")), "param/");
+  expect_one_line_error(run("export --ckpt " + dir_ + "/none.ckpt --out " + dir_ + "/x.ckpt"), "none.ckpt");
+}
+
 TEST_F(TrainCli, BadInputIsOneClearLine) {
   expect_one_line_error(run(train("bad1", "--variant fancy")), "variant");
   auto cfg = test::tiny_config_json();
