@@ -124,11 +124,12 @@ int32_t conv2d_mismatches(const int8_t* in, int32_t zp, const Conv2dDims& d, con
 }
 
 // Channel counts that are multiples of 4 (the Arm path that converts input words straight into
-// SMLAD pairs and skips taps that are padding for both outputs of a pair): odd output counts
+// SMLAD pairs and skips taps that are padding for both outputs of a pair), and the stem's 3
+// channels over 7 x 7 (the byte-patch path with its tail taps): odd output counts
 // (pairs straddling rows, a last single output), odd output channels, strides 1 and 2, 1-row
 // kernels (conv1d, whose padding columns are trimmed) with outputs that see only part of the
 // kernel, the largest tap count of that path (256 x 5 = 1280) and one past it (reference loop).
-void test_conv_c4_shapes() {
+void test_conv_pair_shapes() {
   static int8_t in[8 * 264], w[7 * 5 * 264], out[35 * 7];
   static int32_t bias[7];
   struct Shape { int32_t in_h, in_w, in_c, out_c, k_h, k_w, stride, pad; };
@@ -141,6 +142,8 @@ void test_conv_c4_shapes() {
       {1, 8, 8, 3, 1, 3, 2, 1},   // Downsample1d: k3 s2 p1
       {1, 4, 256, 3, 1, 5, 1, 2}, // 1280 taps
       {1, 3, 264, 3, 1, 5, 1, 2}, // 1320 taps: past the paired paths
+      {9, 11, 3, 6, 7, 7, 2, 3},  // the stem's shape (147 taps: a 3-tap tail), even channels
+      {6, 6, 3, 5, 7, 7, 2, 3},   // odd channels, 9 outputs
   };
   int32_t mismatches = 0;
   uint32_t stream = 60;
@@ -443,6 +446,67 @@ void test_norms() {
   hash_bytes(out16, sizeof out16);
 }
 
+// Naive group norm from the formula in norm.cpp's header (int64 throughout, fx primitives).
+int32_t group_norm_mismatches(const int8_t* in, int32_t len, int32_t channels, const NormParams& p, const Requant& rq,
+                              const int8_t* out) {
+  const int32_t per_group = channels / p.groups;
+  const int64_t n = int64_t{len} * per_group;
+  int32_t mismatches = 0;
+  for (int32_t g = 0; g < p.groups; ++g) {
+    int64_t s1 = 0, s2 = 0;
+    for (int32_t t = 0; t < len; ++t)
+      for (int32_t c = g * per_group; c < (g + 1) * per_group; ++c) {
+        const int64_t v = in[t * channels + c] - p.in_zero_point;
+        s1 += v;
+        s2 += v * v;
+      }
+    int64_t var = n * s2 - s1 * s1 + p.epsilon_n2;
+    if (var < 1) var = 1;
+    int q = 0;
+    while (q < 30 && (static_cast<uint64_t>(var) << (2 * q + 2)) < (uint64_t{1} << 62)) ++q;
+    const uint64_t r = fx::isqrt_u64(static_cast<uint64_t>(var) << (2 * q));
+    const int64_t inv = static_cast<int64_t>(((uint64_t{1} << (30 + q)) + r / 2) / r);
+    for (int32_t t = 0; t < len; ++t)
+      for (int32_t c = g * per_group; c < (g + 1) * per_group; ++c) {
+        const int64_t centred = n * (in[t * channels + c] - p.in_zero_point) - s1;
+        const int32_t z = fx::saturate_to_int16(fx::saturate_to_int32(fx::rounding_divide_by_pot64(centred * inv, 19)));
+        const int32_t acc = fx::saturate_to_int32(int64_t{z} * p.gamma[c] + p.beta[c]);
+        mismatches += out[t * channels + c] != ref_out(acc, rq, c);
+      }
+  }
+  return mismatches;
+}
+
+// Group norm against the naive form: the narrow (int32 product) path with z saturating (one
+// group of 480 values around an outlier: |z| > 16), large gamma and beta (z gamma + beta
+// saturates), a constant group (variance = epsilon = 0), and a zero point outside the narrow
+// bound (the int64 path).
+void test_group_norm_paths() {
+  static int8_t in[40 * 12], out[40 * 12];
+  static int16_t gamma[12];
+  static int32_t beta[12];
+  int32_t mismatches = 0;
+  for (int32_t variant = 0; variant < 4; ++variant) {
+    fill_s8(in, sizeof in, 70 + static_cast<uint32_t>(variant), -3, 3);  // tight groups
+    in[5] = 127;                                                      // outlier
+    if (variant == 2)
+      for (int32_t t = 0; t < 40; ++t)
+        for (int32_t c = 0; c < 4; ++c) in[t * 12 + c] = 9;  // constant first group
+    for (int32_t c = 0; c < 12; ++c) {
+      gamma[c] = static_cast<int16_t>(variant == 1 ? 32767 - c : (c * 3001) % 4096 - 2048);
+      beta[c] = variant == 1 ? 2147000000 - c * 400000000 : c * 1000 - 6000;
+      g_m[c] = static_cast<int32_t>(0x40000000u | (philox_block(71, static_cast<uint64_t>(c), 1).v[0] >> 2));
+      g_s[c] = variant == 1 ? -26 : -12;
+    }
+    const NormParams p{variant == 3 ? 300 : 2, variant == 0 ? 1 : 3, variant == 2 ? 0 : 5000, gamma, beta};
+    const Requant rq{g_m, g_s, 1, -2, -128, 127};
+    group_norm_s8(in, 40, 12, p, rq, out);
+    mismatches += group_norm_mismatches(in, 40, 12, p, rq, out);
+    hash_bytes(out, sizeof out);
+  }
+  DPGA_CHECK_EQ(mismatches, 0);
+}
+
 int64_t rhaz64(int64_t x, int e) { return fx::rounding_divide_by_pot64(x, e); }
 int32_t sat32(int64_t v) { return v > 2147483647 ? 2147483647 : (v < -2147483647 - 1 ? -2147483647 - 1 : static_cast<int32_t>(v)); }
 int32_t sat8(int64_t v) { return v > 127 ? 127 : (v < -128 ? -128 : static_cast<int32_t>(v)); }
@@ -542,14 +606,14 @@ void test_graph_ops() {
   hash_bytes(act, sizeof act);
 }
 
-constexpr uint32_t kKernelsHash = 0xe36e7aefu;  // x86-64
+constexpr uint32_t kKernelsHash = 0x7722154fu;  // x86-64
 
 }  // namespace
 
 int main(int argc, char** argv) {
   test_requantize_restated();
   test_conv2d();
-  test_conv_c4_shapes();
+  test_conv_pair_shapes();
   test_odd_shapes();
   test_conv1d_and_transpose();
   test_conv1d_int16_paths();
@@ -557,6 +621,7 @@ int main(int argc, char** argv) {
   test_elementwise();
   test_pool_lut_softmax();
   test_norms();
+  test_group_norm_paths();
   test_graph_ops();
 #if defined(__linux__)
   if (argc > 1 && argv[1][0] == '-') {

@@ -13,93 +13,12 @@ namespace kernels {
 
 #if defined(DPGA_KERNELS_SIMD32)
 namespace {
-// Arm DSP path: the patches of two outputs (all taps, zero point subtracted, 0 for padding) are
-// gathered as int16 and packed in SMLAD pairs, then every weight word serves both outputs, two
-// channels at a time (CMSIS-NN's 2x2 scheme); an odd last output goes four channels at a time.
-// Same integer sums as the reference loop below.
-// Gathers the patch of output (oy, ox): taps in weight order, zero point subtracted, 0 for padding.
-void gather_patch(const int8_t* in, int32_t in_zero_point, const Conv2dDims& d, int32_t oy, int32_t ox,
-                  int16_t* patch) {
-  const int32_t iy0 = oy * d.stride_h - d.pad_top, ix0 = ox * d.stride_w - d.pad_left;
-  int16_t* p = patch;
-  for (int32_t ky = 0; ky < d.k_h; ++ky) {
-    const int32_t iy = iy0 + ky;
-    for (int32_t kx = 0; kx < d.k_w; ++kx, p += d.in_c) {
-      const int32_t ix = ix0 + kx;
-      if (iy < 0 || iy >= d.in_h || ix < 0 || ix >= d.in_w) {
-        for (int32_t ic = 0; ic < d.in_c; ++ic) p[ic] = 0;
-      } else {
-        const int8_t* x = in + (iy * d.in_w + ix) * d.in_c;
-        for (int32_t ic = 0; ic < d.in_c; ++ic) p[ic] = static_cast<int16_t>(x[ic] - in_zero_point);
-      }
-    }
-  }
-}
-
-// One output position, all channels (the odd last position of a row pair).
-void conv2d_one_output(const Conv2dDims& d, const int16_t* patch, const uint32_t* pairs, int32_t taps,
-                       const int8_t* weights, const int32_t* bias, const Requant& rq, int8_t* o) {
-  int32_t oc = 0;
-  for (; oc + 4 <= d.out_c; oc += 4) {
-    int32_t acc[4];
-    for (int32_t j = 0; j < 4; ++j) acc[j] = bias != nullptr ? bias[oc + j] : 0;
-    detail::dot4_paired(pairs, patch, taps, weights + oc * taps, taps, acc);
-    for (int32_t j = 0; j < 4; ++j) o[oc + j] = static_cast<int8_t>(detail::output_stage(acc[j], rq, oc + j));
-  }
-  for (; oc < d.out_c; ++oc) {
-    const int32_t a = detail::dot_paired(pairs, patch, taps, weights + oc * taps, bias != nullptr ? bias[oc] : 0);
-    o[oc] = static_cast<int8_t>(detail::output_stage(a, rq, oc));
-  }
-}
-
-void conv2d_s8_paired(const int8_t* in, int32_t in_zero_point, const Conv2dDims& d, const int8_t* weights,
-                      const int32_t* bias, const Requant& rq, int8_t* out) {
-  const int32_t taps = d.k_h * d.k_w * d.in_c;
-  int16_t patch_a[detail::kMaxPairedTaps], patch_b[detail::kMaxPairedTaps];
-  uint32_t pairs_ab[detail::kMaxPairedTaps];
-  const int32_t outputs = d.out_h * d.out_w;
-  int32_t pos = 0;
-  for (; pos + 2 <= outputs; pos += 2) {  // two output positions share every weight load
-    gather_patch(in, in_zero_point, d, pos / d.out_w, pos % d.out_w, patch_a);
-    gather_patch(in, in_zero_point, d, (pos + 1) / d.out_w, (pos + 1) % d.out_w, patch_b);
-    detail::pack_pairs_interleaved(patch_a, patch_b, taps, pairs_ab);
-    int8_t* oa = out + pos * d.out_c;
-    int8_t* ob = oa + d.out_c;
-    int32_t oc = 0;
-    for (; oc + 2 <= d.out_c; oc += 2) {
-      int32_t acc[4];
-      acc[0] = acc[2] = bias != nullptr ? bias[oc] : 0;
-      acc[1] = acc[3] = bias != nullptr ? bias[oc + 1] : 0;
-      detail::dot2x2_paired(pairs_ab, patch_a, patch_b, taps, weights + oc * taps, taps, acc);
-      oa[oc] = static_cast<int8_t>(detail::output_stage(acc[0], rq, oc));
-      oa[oc + 1] = static_cast<int8_t>(detail::output_stage(acc[1], rq, oc + 1));
-      ob[oc] = static_cast<int8_t>(detail::output_stage(acc[2], rq, oc));
-      ob[oc + 1] = static_cast<int8_t>(detail::output_stage(acc[3], rq, oc + 1));
-    }
-    for (; oc < d.out_c; ++oc) {  // odd last channel: plain loops over the int16 patches
-      const int32_t b0 = bias != nullptr ? bias[oc] : 0;
-      int32_t sa = b0, sb = b0;
-      const int8_t* w = weights + oc * taps;
-      for (int32_t i = 0; i < taps; ++i) {
-        sa += patch_a[i] * w[i];
-        sb += patch_b[i] * w[i];
-      }
-      oa[oc] = static_cast<int8_t>(detail::output_stage(sa, rq, oc));
-      ob[oc] = static_cast<int8_t>(detail::output_stage(sb, rq, oc));
-    }
-  }
-  if (pos < outputs) {
-    gather_patch(in, in_zero_point, d, pos / d.out_w, pos % d.out_w, patch_a);
-    detail::pack_pairs(patch_a, taps, pairs_ab);
-    conv2d_one_output(d, patch_a, pairs_ab, taps, weights, bias, rq, out + pos * d.out_c);
-  }
-}
-
-// in_c % 4 == 0 (every m7 layer but the stem): each group of 4 taps is 4 channels of one pixel,
-// so the patches go straight from the input words into interleaved SMLAD pairs (no int16 patch,
-// no packing pass), and taps that are padding for both outputs of a pair are not computed at all:
-// kernel rows outside the image for both, and for 1-row kernels (conv1d) also the columns.
-constexpr int32_t kMaxC4Taps = 1280;  // the largest m7 U-Net conv: 256 channels x 5 taps
+// Arm DSP paths (CMSIS-NN's 2x2 scheme): the patches of two outputs are converted to SMLAD pairs
+// (zero point subtracted, 0 for padding) and interleaved group by group, then each weight word
+// serves both outputs, two channels at a time (detail::dot2x2_groups). An odd last output is
+// computed as a pair with itself; an odd last channel takes one weight row against both patches.
+// Same integer sums as the reference loop in conv2d_s8 (test_kernels checks both against naive
+// loops on every architecture).
 
 // Writes one output's words of the interleaved layout ({x02, x13} at dst[4g], dst[4g + 1]) for
 // `groups` groups of 4 channels of the pixel at px, or zeros where px is null (padding).
@@ -140,6 +59,13 @@ struct OutStage {
     return static_cast<int8_t>(detail::add_zero_point_clamp(detail::rescale(r, acc), zero_point, lo, hi));
   }
 };
+
+
+// in_c % 4 == 0 (every m7 layer but the stem): each group of 4 taps is 4 channels of one pixel,
+// so the patches go straight from the input words into interleaved SMLAD pairs (no byte patch),
+// and taps that are padding for both outputs of a pair are not computed at all: kernel rows
+// outside the image for both, and for 1-row kernels (conv1d) also the columns.
+constexpr int32_t kMaxC4Taps = 1280;  // the largest m7 U-Net conv: 256 channels x 5 taps
 
 void conv2d_s8_c4(const int8_t* in, int32_t in_zero_point, const Conv2dDims& d, const int8_t* weights,
                   const int32_t* bias, const Requant& rq, int8_t* out) {
@@ -211,6 +137,117 @@ void conv2d_s8_c4(const int8_t* in, int32_t in_zero_point, const Conv2dDims& d, 
     }
   }
 }
+
+// Any in_c (the stem's 3 channels), zero point in int8: the two patches are gathered as bytes,
+// padding written as the zero point (its pair value is 0), rounded up to whole groups of 4 with
+// more zero-point bytes, then converted word by word. The rounded-up last group's weight word
+// reaches into the next channel's row, harmless (times 0) except past the last row, so the last
+// channel pair takes the remaining taps one by one.
+constexpr int32_t kMaxByteTaps = 640;  // the stem: 3 channels x 7 x 7 = 147
+
+inline void fill_bytes(int8_t* dst, int32_t n, int8_t value) {
+  for (int32_t i = 0; i < n; ++i) dst[i] = value;
+}
+
+inline void copy_bytes(int8_t* dst, const int8_t* src, int32_t n) {
+  int32_t i = 0;
+  for (; i + 4 <= n; i += 4) {  // unaligned word copies (LDR/STR)
+    uint32_t v;
+    memcpy(&v, src + i, 4);
+    memcpy(dst + i, &v, 4);
+  }
+  for (; i < n; ++i) dst[i] = src[i];
+}
+
+// The patch of output (oy, ox) in weight order, padding = zp, then zp up to a multiple of 4.
+void gather_bytes(const int8_t* in, int8_t zp, const Conv2dDims& d, int32_t oy, int32_t ox, int32_t taps_rounded,
+                  int8_t* patch) {
+  const int32_t row = d.k_w * d.in_c, iy0 = oy * d.stride_h - d.pad_top, ix0 = ox * d.stride_w - d.pad_left;
+  int32_t kx_lo, kx_hi;
+  valid_taps(ox, d.stride_w, d.pad_left, d.k_w, d.in_w, &kx_lo, &kx_hi);
+  int8_t* p = patch;
+  for (int32_t ky = 0; ky < d.k_h; ++ky, p += row) {
+    const int32_t iy = iy0 + ky;
+    if (iy < 0 || iy >= d.in_h || kx_hi <= kx_lo) {
+      fill_bytes(p, row, zp);
+      continue;
+    }
+    fill_bytes(p, kx_lo * d.in_c, zp);
+    copy_bytes(p + kx_lo * d.in_c, in + (iy * d.in_w + ix0 + kx_lo) * d.in_c, (kx_hi - kx_lo) * d.in_c);
+    fill_bytes(p + kx_hi * d.in_c, (d.k_w - kx_hi) * d.in_c, zp);
+  }
+  fill_bytes(patch + d.k_h * row, taps_rounded - d.k_h * row, zp);
+}
+
+// Interleaved pairs ({A02, A13, B02, B13} per group) of two byte patches.
+void bytes_to_pairs(const int8_t* pa, const int8_t* pb, uint32_t zp_pair, int32_t groups, uint32_t* ab) {
+  for (int32_t g = 0; g < groups; ++g, pa += 4, pb += 4, ab += 4) {
+    uint32_t va, vb;
+    memcpy(&va, pa, 4);
+    memcpy(&vb, pb, 4);
+    ab[0] = __ssub16(__sxtb16(va), zp_pair);
+    ab[1] = __ssub16(detail::sxtb16_ror8(va), zp_pair);
+    ab[2] = __ssub16(__sxtb16(vb), zp_pair);
+    ab[3] = __ssub16(detail::sxtb16_ror8(vb), zp_pair);
+  }
+}
+
+void conv2d_s8_bytes(const int8_t* in, int32_t in_zero_point, const Conv2dDims& d, const int8_t* weights,
+                     const int32_t* bias, const Requant& rq, int8_t* out) {
+  int8_t patch_a[kMaxByteTaps + 4], patch_b[kMaxByteTaps + 4];
+  uint32_t ab[kMaxByteTaps + 4];  // 4 words per group of 4 taps
+  const OutStage os(rq);
+  const int8_t zp = static_cast<int8_t>(in_zero_point);
+  const uint32_t zp_pair = (static_cast<uint32_t>(in_zero_point) & 0xFFFFu) | (static_cast<uint32_t>(in_zero_point) << 16);
+  const int32_t taps = d.k_h * d.k_w * d.in_c, groups_floor = taps >> 2, groups = (taps + 3) >> 2;
+  const int32_t outputs = d.out_h * d.out_w;
+  for (int32_t pos = 0; pos < outputs; pos += 2) {
+    const bool single = pos + 1 == outputs;
+    const int32_t pb = single ? pos : pos + 1;
+    gather_bytes(in, zp, d, pos / d.out_w, pos % d.out_w, 4 * groups, patch_a);
+    gather_bytes(in, zp, d, pb / d.out_w, pb % d.out_w, 4 * groups, patch_b);
+    bytes_to_pairs(patch_a, patch_b, zp_pair, groups, ab);
+    int8_t* oa = out + pos * d.out_c;
+    int8_t* ob = oa + d.out_c;
+    int32_t oc = 0;
+    for (; oc + 2 <= d.out_c; oc += 2) {
+      int32_t acc[4];
+      acc[0] = acc[2] = bias != nullptr ? bias[oc] : 0;
+      acc[1] = acc[3] = bias != nullptr ? bias[oc + 1] : 0;
+      const int8_t* w = weights + oc * taps;
+      if (oc + 2 < d.out_c) {
+        detail::dot2x2_groups(ab, groups, w, taps, acc);
+      } else {  // last rows: whole groups, then the tail taps
+        detail::dot2x2_groups(ab, groups_floor, w, taps, acc);
+        for (int32_t i = 4 * groups_floor; i < taps; ++i) {
+          const int32_t xa = patch_a[i] - in_zero_point, xb = patch_b[i] - in_zero_point;
+          acc[0] += xa * w[i];
+          acc[1] += xa * w[taps + i];
+          acc[2] += xb * w[i];
+          acc[3] += xb * w[taps + i];
+        }
+      }
+      const detail::Rescale r0 = os.rescale_of(oc), r1 = os.rescale_of(oc + 1);
+      oa[oc] = os.s8(acc[0], r0);
+      oa[oc + 1] = os.s8(acc[1], r1);
+      if (!single) {
+        ob[oc] = os.s8(acc[2], r0);
+        ob[oc + 1] = os.s8(acc[3], r1);
+      }
+    }
+    if (oc < d.out_c) {  // odd last channel (the last row): plain loop over the bytes
+      int32_t a = bias != nullptr ? bias[oc] : 0, b = a;
+      const int8_t* w = weights + oc * taps;
+      for (int32_t i = 0; i < taps; ++i) {
+        a += (patch_a[i] - in_zero_point) * w[i];
+        b += (patch_b[i] - in_zero_point) * w[i];
+      }
+      const detail::Rescale r = os.rescale_of(oc);
+      oa[oc] = os.s8(a, r);
+      if (!single) ob[oc] = os.s8(b, r);
+    }
+  }
+}
 }  // namespace
 #endif
 
@@ -221,8 +258,8 @@ void conv2d_s8(const int8_t* in, int32_t in_zero_point, const Conv2dDims& d, con
     conv2d_s8_c4(in, in_zero_point, d, weights, bias, rq, out);
     return;
   }
-  if (d.k_h * d.k_w * d.in_c <= detail::kMaxPairedTaps) {
-    conv2d_s8_paired(in, in_zero_point, d, weights, bias, rq, out);
+  if (d.k_h * d.k_w * d.in_c <= kMaxByteTaps && in_zero_point >= -128 && in_zero_point <= 127) {
+    conv2d_s8_bytes(in, in_zero_point, d, weights, bias, rq, out);
     return;
   }
 #endif

@@ -10,29 +10,11 @@ namespace kernels {
 void linear_s8(const int8_t* in, int32_t in_zero_point, int32_t batch, int32_t in_features, const int8_t* weights,
                const int32_t* bias, int32_t out_features, const Requant& rq, int8_t* out) {
 #if defined(DPGA_KERNELS_SIMD32)
-  // Arm DSP path (see conv.cpp): the input row packed once, two outputs at a time.
-  if (in_features <= detail::kMaxPairedTaps) {
-    int16_t v[detail::kMaxPairedTaps];
-    uint32_t pairs[detail::kMaxPairedTaps / 2];
-    for (int32_t b = 0; b < batch; ++b) {
-      const int8_t* x = in + b * in_features;
-      for (int32_t i = 0; i < in_features; ++i) v[i] = static_cast<int16_t>(x[i] - in_zero_point);
-      detail::pack_pairs(v, in_features, pairs);
-      int32_t o = 0;
-      for (; o + 2 <= out_features; o += 2) {
-        int32_t a0 = bias != nullptr ? bias[o] : 0, a1 = bias != nullptr ? bias[o + 1] : 0;
-        detail::dot2_paired(pairs, v, in_features, weights + o * in_features, weights + (o + 1) * in_features, &a0, &a1);
-        out[b * out_features + o] = static_cast<int8_t>(detail::output_stage(a0, rq, o));
-        out[b * out_features + o + 1] = static_cast<int8_t>(detail::output_stage(a1, rq, o + 1));
-      }
-      for (; o < out_features; ++o) {
-        const int32_t a = detail::dot_paired(pairs, v, in_features, weights + o * in_features, bias != nullptr ? bias[o] : 0);
-        out[b * out_features + o] = static_cast<int8_t>(detail::output_stage(a, rq, o));
-      }
-    }
-    return;
-  }
-#endif
+  // Arm DSP path: a linear layer is a 1x1 convolution over `batch` positions (weights [out][in]
+  // are [out_c][1][1][in_c]), so it takes conv2d_s8's 2 rows x 2 outputs SMLAD paths.
+  const Conv2dDims d{1, batch, in_features, 1, batch, out_features, 1, 1, 1, 1, 0, 0};
+  conv2d_s8(in, in_zero_point, d, weights, bias, rq, out);
+#else
   for (int32_t b = 0; b < batch; ++b) {
     const int8_t* x = in + b * in_features;
     for (int32_t o = 0; o < out_features; ++o) {
@@ -41,6 +23,7 @@ void linear_s8(const int8_t* in, int32_t in_zero_point, int32_t batch, int32_t i
       out[b * out_features + o] = static_cast<int8_t>(detail::output_stage(acc, rq, o));
     }
   }
+#endif
 }
 
 void matmul_s8(const int8_t* a, int32_t a_zero_point, const int8_t* b, int32_t b_zero_point, int32_t m, int32_t n,

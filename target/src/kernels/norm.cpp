@@ -7,22 +7,44 @@
 //   out = clamp(zp_out + requantize(z * gamma[c] + beta[c], m[c], s[c])).
 #include "dpga/dpga.h"
 #include "dpga_shared/fixed_point.h"
+#include "dot_internal.h"  // DPGA_KERNELS_SIMD32 and the ACLE intrinsics
 #include "requant_internal.h"
 
 namespace dpga {
 namespace kernels {
 namespace {
 
+// sat16(sat32(rounding_divide_by_pot64(v, 19))) for v = centred * inv. With |v| < 2^49 the
+// quotient and its rounding stay below 2^30 in int32; beyond, the result saturates by sign.
+inline int32_t normalised_q11(int64_t v) {
+  const int32_t hi = static_cast<int32_t>(v >> 32);
+  if (hi < -(1 << 17) || hi >= (1 << 17)) return hi < 0 ? -32768 : 32767;
+  const uint32_t lo = static_cast<uint32_t>(v);
+  int32_t q = static_cast<int32_t>((lo >> 19) | (static_cast<uint32_t>(hi) << 13));
+  const int32_t remainder = static_cast<int32_t>(lo & 0x7FFFFu);
+  q += remainder > 0x3FFFF + (hi < 0 ? 1 : 0) ? 1 : 0;
+#if defined(DPGA_KERNELS_SIMD32)
+  return __ssat(q, 16);
+#else
+  return q > 32767 ? 32767 : (q < -32768 ? -32768 : q);
+#endif
+}
+
 template <typename Out>
 void group_norm(const int8_t* in, int32_t len, int32_t channels, const NormParams& p, const Requant& rq, Out* out) {
   const int32_t per_group = channels / p.groups;
   const int64_t n = static_cast<int64_t>(len) * per_group;
+  const int32_t zp = p.in_zero_point;
+  // |x - zp| <= 383 and n < 2^21 keep n (x - zp) - S1 in int32 and inv <= 2^30 always fits, so the
+  // per-element product is one 32 x 32 -> 64 multiply; otherwise the int64 form as specified.
+  const bool narrow = zp >= -255 && zp <= 255 && n < (int64_t{1} << 21);
+  const int32_t out_zp = rq.out_zero_point, lo = rq.act_min, hi = rq.act_max;
   for (int32_t g = 0; g < p.groups; ++g) {
     const int32_t c0 = g * per_group;
     int64_t s1 = 0, s2 = 0;
     for (int32_t t = 0; t < len; ++t)
       for (int32_t c = c0; c < c0 + per_group; ++c) {
-        const int32_t v = in[t * channels + c] - p.in_zero_point;
+        const int32_t v = in[t * channels + c] - zp;
         s1 += v;
         s2 += v * v;
       }
@@ -33,14 +55,29 @@ void group_norm(const int8_t* in, int32_t len, int32_t channels, const NormParam
     const uint64_t r = fx::isqrt_u64(static_cast<uint64_t>(var_n2) << (2 * q));
     const uint64_t numerator = uint64_t{1} << (30 + q);
     const int64_t inv = static_cast<int64_t>((numerator + r / 2) / r);
-    for (int32_t t = 0; t < len; ++t)
-      for (int32_t c = c0; c < c0 + per_group; ++c) {
-        const int64_t centred = n * (in[t * channels + c] - p.in_zero_point) - s1;
-        const int32_t z = fx::saturate_to_int16(
-            static_cast<int32_t>(fx::saturate_to_int32(fx::rounding_divide_by_pot64(centred * inv, 19))));
-        const int64_t acc = static_cast<int64_t>(z) * p.gamma[c] + p.beta[c];
-        out[t * channels + c] = static_cast<Out>(detail::output_stage(fx::saturate_to_int32(acc), rq, c));
+    // Channel-outer order (same values): one rescale, gamma and beta per channel.
+    for (int32_t c = c0; c < c0 + per_group; ++c) {
+      const int32_t i = c * rq.channel_stride;
+      const detail::Rescale rs = detail::make_rescale(rq.multiplier[i], rq.shift[i]);
+      const int32_t gamma = p.gamma[c], beta = p.beta[c];
+      for (int32_t t = 0; t < len; ++t) {
+        int32_t z;
+        if (narrow) {
+          const int32_t centred = static_cast<int32_t>(n) * (in[t * channels + c] - zp) - static_cast<int32_t>(s1);
+          z = normalised_q11(static_cast<int64_t>(centred) * static_cast<int32_t>(inv));
+        } else {
+          const int64_t centred = n * (in[t * channels + c] - zp) - s1;
+          z = normalised_q11(centred * inv);
+        }
+        // |z gamma| <= 2^30, so the int64 sum saturated to int32 is fx::saturate_to_int32 of it.
+#if defined(DPGA_KERNELS_SIMD32)
+        const int32_t acc = __qadd(z * gamma, beta);
+#else
+        const int32_t acc = fx::saturate_to_int32(static_cast<int64_t>(z * gamma) + beta);
+#endif
+        out[t * channels + c] = static_cast<Out>(detail::add_zero_point_clamp(detail::rescale(rs, acc), out_zp, lo, hi));
       }
+    }
   }
 }
 
