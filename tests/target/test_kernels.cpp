@@ -364,6 +364,32 @@ void test_elementwise() {
   hash_bytes(out, 200);
 }
 
+// add_s8 against its formula (fx primitives) on both sides of the 512-element table threshold,
+// with TFLite-like parameters and with a left shift that saturates the input stage.
+void test_add_paths() {
+  static int8_t a[700], b[700], out[700];
+  fill_s8(a, sizeof a, 75);
+  fill_s8(b, sizeof b, 76);
+  const AddParams params[] = {{3, 1518500250, -1, -7, 1073741824, 0, 20, 1431655765, -19, 5, -128, 127},
+                              {-128, 2147483647, 2, 127, 1200000000, -3, 27, 1900000000, -8, -9, -100, 90}};
+  int32_t mismatches = 0;
+  const int32_t counts[2] = {511, 700};
+  for (const AddParams& p : params)
+    for (int32_t count : counts) {
+      add_s8(a, b, count, p, out);
+      for (int32_t i = 0; i < count; ++i) {
+        const int32_t x1 = fx::requantize(fx::saturating_left_shift(a[i] - p.zero_point1, p.left_shift), p.multiplier1, p.shift1);
+        const int32_t x2 = fx::requantize(fx::saturating_left_shift(b[i] - p.zero_point2, p.left_shift), p.multiplier2, p.shift2);
+        const int32_t sum = fx::saturate_to_int32(int64_t{x1} + x2);
+        int32_t v = fx::saturate_to_int32(int64_t{fx::requantize(sum, p.out_multiplier, p.out_shift)} + p.out_zero_point);
+        v = v < p.act_min ? p.act_min : (v > p.act_max ? p.act_max : v);
+        mismatches += out[i] != v;
+      }
+      hash_bytes(out, static_cast<size_t>(count));
+    }
+  DPGA_CHECK_EQ(mismatches, 0);
+}
+
 void test_pool_lut_softmax() {
   static int8_t in[7 * 9 * 3], out[4 * 5 * 3], table[256];
   fill_s8(in, sizeof in, 18);
@@ -606,7 +632,7 @@ void test_graph_ops() {
   hash_bytes(act, sizeof act);
 }
 
-constexpr uint32_t kKernelsHash = 0x7722154fu;  // x86-64
+constexpr uint32_t kKernelsHash = 0xed33ad45u;  // x86-64
 
 }  // namespace
 
@@ -619,6 +645,7 @@ int main(int argc, char** argv) {
   test_conv1d_int16_paths();
   test_linear_matmul();
   test_elementwise();
+  test_add_paths();
   test_pool_lut_softmax();
   test_norms();
   test_group_norm_paths();

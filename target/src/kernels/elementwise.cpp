@@ -16,6 +16,22 @@ void add_s8(const int8_t* in1, const int8_t* in2, int32_t count, const AddParams
   const detail::Rescale ro = detail::make_rescale(p.out_multiplier, p.out_shift);
   const int32_t zp1 = p.zero_point1, zp2 = p.zero_point2, left = p.left_shift, zpo = p.out_zero_point;
   const int32_t lo = p.act_min, hi = p.act_max;
+  // Each input's rescaled value depends on its int8 alone: with enough elements, two 256-entry
+  // tables (2 KiB of stack) replace two of the three requantizations per element.
+  constexpr int32_t kTableMinCount = 512;
+  if (count >= kTableMinCount) {
+    int32_t table1[256], table2[256];
+    for (int32_t v = -128; v < 128; ++v) {
+      table1[v + 128] = detail::rescale(r1, detail::saturating_left_shift(v - zp1, left));
+      table2[v + 128] = detail::rescale(r2, detail::saturating_left_shift(v - zp2, left));
+    }
+    for (int32_t i = 0; i < count; ++i) {
+      const int32_t sum = fx::saturate_to_int32(static_cast<int64_t>(table1[in1[i] + 128]) + table2[in2[i] + 128]);
+      const int32_t v = detail::rescale(ro, sum);
+      out[i] = static_cast<int8_t>(clamp(fx::saturate_to_int32(static_cast<int64_t>(v) + zpo), lo, hi));
+    }
+    return;
+  }
   for (int32_t i = 0; i < count; ++i) {
     const int32_t x1 = detail::rescale(r1, detail::saturating_left_shift(in1[i] - zp1, left));
     const int32_t x2 = detail::rescale(r2, detail::saturating_left_shift(in2[i] - zp2, left));

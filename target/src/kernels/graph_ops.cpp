@@ -10,7 +10,11 @@ namespace kernels {
 namespace {
 
 inline int8_t out8(int32_t requantized, int32_t zp) {
+#if defined(__ARM_FEATURE_DSP)
+  return static_cast<int8_t>(__builtin_arm_ssat(__builtin_arm_qadd(requantized, zp), 8));
+#else
   return fx::saturate_to_int8(fx::saturate_to_int32(static_cast<int64_t>(requantized) + zp));
+#endif
 }
 
 // a + b on int64, saturating instead of overflowing.
