@@ -5,6 +5,7 @@
 #include "dpga/dpga.h"
 #include "dpga_shared/fixed_point.h"
 #include "dpga_shared/gaussian.h"
+#include "kernels/dot_internal.h"  // dot_s8: sum (x - zp) w, SMLAD where the core has it
 #include "model_internal.h"
 
 namespace dpga {
@@ -144,11 +145,7 @@ void film_accumulate(const Model& m) {
     int32_t in, out, len;
     fmt::unet::res_channels(d, r, &in, &out, &len);
     const int8_t* W = sec_i8(m, U, fmt::unet::res_base(uint32_t(r)) + fmt::unet::kFilm, fmt::kWeights);
-    for (int32_t c = 0; c < 2 * out; ++c) {
-      int32_t acc = 0;
-      for (int32_t i = 0; i < Dg; ++i) acc += (int32_t(mg[i]) - zp) * W[c * Dg + i];
-      *G++ = acc;
-    }
+    for (int32_t c = 0; c < 2 * out; ++c) *G++ = kernels::detail::dot_s8(mg, W + c * Dg, Dg, zp, 0);
   }
 }
 

@@ -390,6 +390,35 @@ void test_add_paths() {
   DPGA_CHECK_EQ(mismatches, 0);
 }
 
+// Max pooling with 8 channels (the Arm path's bytewise SSUB8/SEL max), values at both ends of
+// the int8 range, k3 s2 p1 and k2 s1 p0.
+void test_maxpool_words() {
+  static int8_t in[7 * 9 * 8], out[4 * 5 * 8];
+  fill_s8(in, sizeof in, 77);
+  for (int32_t i = 0; i < 7 * 9 * 8; i += 13) in[i] = static_cast<int8_t>(i % 2 == 0 ? -128 : 127);
+  struct Pool { int32_t k, s, p, oh, ow; };
+  const Pool pools[2] = {{3, 2, 1, 4, 5}, {2, 1, 0, 6, 8}};
+  int32_t mismatches = 0;
+  static int8_t out2[6 * 8 * 8];
+  for (const Pool& q : pools) {
+    int8_t* o = q.k == 3 ? out : out2;
+    maxpool2d_s8(in, 7, 9, 8, q.k, q.k, q.s, q.s, q.p, q.p, q.oh, q.ow, o);
+    for (int32_t oy = 0; oy < q.oh; ++oy)
+      for (int32_t ox = 0; ox < q.ow; ++ox)
+        for (int32_t c = 0; c < 8; ++c) {
+          int32_t m = -128;
+          for (int32_t ky = 0; ky < q.k; ++ky)
+            for (int32_t kx = 0; kx < q.k; ++kx) {
+              const int32_t iy = oy * q.s - q.p + ky, ix = ox * q.s - q.p + kx;
+              if (iy >= 0 && iy < 7 && ix >= 0 && ix < 9 && in[(iy * 9 + ix) * 8 + c] > m) m = in[(iy * 9 + ix) * 8 + c];
+            }
+          mismatches += o[(oy * q.ow + ox) * 8 + c] != m;
+        }
+    hash_bytes(o, static_cast<size_t>(q.oh * q.ow * 8));
+  }
+  DPGA_CHECK_EQ(mismatches, 0);
+}
+
 void test_pool_lut_softmax() {
   static int8_t in[7 * 9 * 3], out[4 * 5 * 3], table[256];
   fill_s8(in, sizeof in, 18);
@@ -632,7 +661,7 @@ void test_graph_ops() {
   hash_bytes(act, sizeof act);
 }
 
-constexpr uint32_t kKernelsHash = 0xed33ad45u;  // x86-64
+constexpr uint32_t kKernelsHash = 0x1e902e91u;  // x86-64
 
 }  // namespace
 
@@ -647,6 +676,7 @@ int main(int argc, char** argv) {
   test_elementwise();
   test_add_paths();
   test_pool_lut_softmax();
+  test_maxpool_words();
   test_norms();
   test_group_norm_paths();
   test_graph_ops();

@@ -139,49 +139,53 @@ inline void pack_pairs_interleaved(const int16_t* va, const int16_t* vb, int32_t
 }
 
 // The 2x2 loop over `groups` groups of 4 taps with the patches already interleaved in `ab`
-// ({A02, A13, B02, B13} per group, pack_pairs_interleaved's layout), channel weights at w and
-// w + stride; acc = {A.w0, A.w1, B.w0, B.w1}. Written out because GCC keeps a counter and three
-// pointer increments in this loop (22 instructions per 16 MACs); here it is 18: two LDRD for the
-// pairs, one post-indexed and one register-offset LDR for the weights, 4 SXTB16, 8 SMLAD, and
-// the loop test. 14 registers: the whole file set but sp and pc.
+// ({A02, A13, B02, B13} per group), channel weights at w and w + stride; acc = {A.w0, A.w1,
+// B.w0, B.w1}. Written out because GCC keeps a counter and three pointer increments in this loop
+// (22 instructions per 16 MACs); here one group is 16 (two LDRD for the pairs, one post-indexed
+// and one register-offset LDR for the weights, 4 SXTB16, 8 SMLAD), two groups per loop test.
+// 14 registers: the whole file set but sp and pc.
+#define DPGA_KERNELS_DOT2X2_GROUP                     \
+  "ldr %[q0], [%[wp]], #4\n\t"                      \
+  "ldr %[q1], [%[wp], %[rs]]\n\t"                   \
+  "ldrd %[x0], %[x1], [%[p]], #8\n\t"               \
+  "sxtb16 %[t0], %[q0]\n\t"                         \
+  "sxtb16 %[q0], %[q0], ror #8\n\t"                 \
+  "sxtb16 %[t1], %[q1]\n\t"                         \
+  "sxtb16 %[q1], %[q1], ror #8\n\t"                 \
+  "smlad %[a0], %[x0], %[t0], %[a0]\n\t"            \
+  "smlad %[a0], %[x1], %[q0], %[a0]\n\t"            \
+  "smlad %[a1], %[x0], %[t1], %[a1]\n\t"            \
+  "smlad %[a1], %[x1], %[q1], %[a1]\n\t"            \
+  "ldrd %[x0], %[x1], [%[p]], #8\n\t"               \
+  "smlad %[b0], %[x0], %[t0], %[b0]\n\t"            \
+  "smlad %[b0], %[x1], %[q0], %[b0]\n\t"            \
+  "smlad %[b1], %[x0], %[t1], %[b1]\n\t"            \
+  "smlad %[b1], %[x1], %[q1], %[b1]\n\t"
+#define DPGA_KERNELS_DOT2X2_OPERANDS                                                                       \
+  : [a0] "+r"(a0), [a1] "+r"(a1), [b0] "+r"(b0), [b1] "+r"(b1), [p] "+r"(p), [wp] "+r"(wp), [x0] "=&r"(x0), \
+    [x1] "=&r"(x1), [q0] "=&r"(q0), [q1] "=&r"(q1), [t0] "=&r"(t0), [t1] "=&r"(t1)                         \
+  : [rs] "r"(rs), [end] "r"(end)                                                                           \
+  : "cc", "memory"
+
 inline void dot2x2_groups(const uint32_t* ab, int32_t groups, const int8_t* w, int32_t stride, int32_t acc[4]) {
   int32_t a0 = acc[0], a1 = acc[1], b0 = acc[2], b1 = acc[3];
-  if (groups > 0) {
-    const uint32_t* p = ab;
-    const int8_t* wp = w;
-    const uint32_t* const end = ab + 4 * groups;
-    const int32_t rs = stride - 4;  // second channel's word, relative to wp after its post-increment
-    uint32_t x0, x1, q0, q1, t0, t1;
-    __asm__ volatile(
-        "1:\n\t"
-        "ldr %[q0], [%[wp]], #4\n\t"
-        "ldr %[q1], [%[wp], %[rs]]\n\t"
-        "ldrd %[x0], %[x1], [%[p]], #8\n\t"
-        "sxtb16 %[t0], %[q0]\n\t"
-        "sxtb16 %[q0], %[q0], ror #8\n\t"
-        "sxtb16 %[t1], %[q1]\n\t"
-        "sxtb16 %[q1], %[q1], ror #8\n\t"
-        "smlad %[a0], %[x0], %[t0], %[a0]\n\t"
-        "smlad %[a0], %[x1], %[q0], %[a0]\n\t"
-        "smlad %[a1], %[x0], %[t1], %[a1]\n\t"
-        "smlad %[a1], %[x1], %[q1], %[a1]\n\t"
-        "ldrd %[x0], %[x1], [%[p]], #8\n\t"
-        "smlad %[b0], %[x0], %[t0], %[b0]\n\t"
-        "smlad %[b0], %[x1], %[q0], %[b0]\n\t"
-        "smlad %[b1], %[x0], %[t1], %[b1]\n\t"
-        "smlad %[b1], %[x1], %[q1], %[b1]\n\t"
-        "cmp %[p], %[end]\n\t"
-        "bne 1b\n\t"
-        : [a0] "+r"(a0), [a1] "+r"(a1), [b0] "+r"(b0), [b1] "+r"(b1), [p] "+r"(p), [wp] "+r"(wp), [x0] "=&r"(x0),
-          [x1] "=&r"(x1), [q0] "=&r"(q0), [q1] "=&r"(q1), [t0] "=&r"(t0), [t1] "=&r"(t1)
-        : [rs] "r"(rs), [end] "r"(end)
-        : "cc", "memory");
-  }
+  const uint32_t* p = ab;
+  const int8_t* wp = w;
+  const uint32_t* const end = ab + 4 * groups;
+  const int32_t rs = stride - 4;  // second channel's word, relative to wp after its post-increment
+  uint32_t x0, x1, q0, q1, t0, t1;
+  if ((groups & 1) != 0) __asm__ volatile(DPGA_KERNELS_DOT2X2_GROUP DPGA_KERNELS_DOT2X2_OPERANDS);
+  if (groups > 1)
+    __asm__ volatile("1:\n\t" DPGA_KERNELS_DOT2X2_GROUP DPGA_KERNELS_DOT2X2_GROUP
+                     "cmp %[p], %[end]\n\t"
+                     "bne 1b\n\t" DPGA_KERNELS_DOT2X2_OPERANDS);
   acc[0] = a0;
   acc[1] = a1;
   acc[2] = b0;
   acc[3] = b1;
 }
+#undef DPGA_KERNELS_DOT2X2_GROUP
+#undef DPGA_KERNELS_DOT2X2_OPERANDS
 
 // Two outputs (patches A, B) x two output channels (weights w, w + stride), CMSIS-NN's 2x2
 // scheme: each weight word is unpacked once and used for both patches.
