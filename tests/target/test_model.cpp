@@ -201,6 +201,32 @@ void test_policy() {
   DPGA_CHECK(memcmp(a.kp_unit, b.kp_unit, sizeof a.kp_unit) == 0);  // predictions unchanged
   DPGA_CHECK(memcmp(a.sample, b.sample, sizeof a.sample) != 0);     // conditioning changed
   hash_outputs(b);
+  // A lost track (a flat frame: no texture) keeps the override at its last position, reports the
+  // status and counts it; policy_track on the next textured frame tracks on from there.
+  {
+    const TrackPoint before = b.tracked[0];
+    memset(g_rgb, 90, sizeof g_rgb);
+    TrackPoint tp[2];
+    uint8_t ts[2];
+    DPGA_CHECK_EQ(policy_track(&pol, frames, tp, ts), kOk);
+    DPGA_CHECK(ts[0] != kTrackOk);
+    DPGA_CHECK_EQ(tp[0].x, before.x);
+    DPGA_CHECK_EQ(tp[0].y, before.y);
+    DPGA_CHECK_EQ(pol.lost_count[0][0], 1);
+    DPGA_CHECK_EQ(pol.overridden[0][0], 1);
+    make_frame(1, 0, 1);
+    DPGA_CHECK_EQ(policy_track(&pol, frames, tp, ts), kOk);
+    DPGA_CHECK_EQ(tp[1].x, 0);  // the static one never moves
+    // policy_observe encodes without sampling: the actions buffer is left alone.
+    Outputs o;
+    memset(&o, 0x5a, sizeof o);
+    PolicyOutput oo = wire(&o);
+    DPGA_CHECK_EQ(policy_observe(&pol, in, &oo), kOk);
+    DPGA_CHECK_EQ(o.actions[0], 0x5a5a5a5a);
+    DPGA_CHECK(memcmp(o.kp_unit, a.kp_unit, sizeof o.kp_unit) == 0);  // the same frame's prediction
+    DPGA_CHECK_EQ(policy_observe(&pol, in, nullptr), kOk);
+    DPGA_CHECK_EQ(policy_track(nullptr, frames, tp, ts), kErrNullPointer);
+  }
   // Extreme proprioception saturates to a defined result (and is deterministic).
   int32_t extreme[4] = {INT32_MAX, INT32_MIN, INT32_MAX, INT32_MIN};
   PolicyInput ein{frames, extreme, 5};
