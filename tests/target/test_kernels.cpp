@@ -156,7 +156,9 @@ void test_conv_pair_shapes() {
     fill_s32(bias, d.out_c, stream++, 3000);
     fill_requant(g_m, g_s, d.out_c, stream++);
     for (int32_t c = 0; c < d.out_c; ++c) g_s[c] -= d.in_c > 64 ? 3 : 0;  // long sums: smaller scale
-    const Requant rq{g_m, g_s, 1, -3, -128, 127};
+    if (stream % 3 == 0) g_s[1] = 1;  // a positive shift: the general output stage for that pair
+    // Every other shape with a fused ReLU-like range (general output stage) instead of int8's.
+    const Requant rq{g_m, g_s, 1, -3, (stream & 4) != 0 ? -3 : -128, 127};
     const int32_t zp = static_cast<int32_t>(stream % 7u) - 3;
     conv2d_s8(in, zp, d, w, bias, rq, out);
     mismatches += conv2d_mismatches(in, zp, d, w, bias, rq, out);
@@ -661,7 +663,7 @@ void test_graph_ops() {
   hash_bytes(act, sizeof act);
 }
 
-constexpr uint32_t kKernelsHash = 0x1e902e91u;  // x86-64
+constexpr uint32_t kKernelsHash = 0xb0ff88a5u;  // x86-64
 
 }  // namespace
 

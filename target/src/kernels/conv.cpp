@@ -58,6 +58,28 @@ struct OutStage {
   int8_t s8(int32_t acc, const detail::Rescale& r) const {
     return static_cast<int8_t>(detail::add_zero_point_clamp(detail::rescale(r, acc), zero_point, lo, hi));
   }
+  // Two channels' four outputs {A.c0, A.c1, B.c0, B.c1}; B skipped for a single output. The
+  // usual parameters without a fused activation (shift <= 0, the whole int8 range) take a short
+  // form: one SMLAL product, the rounding shift, QADD and SSAT. (A branch for fused ReLU ranges
+  // as well made the channel loop slower here: more registers live across the SMLAD loop.)
+  void store_2x2(const int32_t acc[4], int32_t oc, bool single, int8_t* oa, int8_t* ob) const {
+    const detail::Rescale r0 = rescale_of(oc), r1 = rescale_of(oc + 1);
+    if (lo == -128 && hi == 127 && detail::rescale_is_plain(r0) && detail::rescale_is_plain(r1)) {
+      oa[oc] = static_cast<int8_t>(detail::add_zero_point_sat8(detail::rescale_plain(r0, acc[0]), zero_point));
+      oa[oc + 1] = static_cast<int8_t>(detail::add_zero_point_sat8(detail::rescale_plain(r1, acc[1]), zero_point));
+      if (!single) {
+        ob[oc] = static_cast<int8_t>(detail::add_zero_point_sat8(detail::rescale_plain(r0, acc[2]), zero_point));
+        ob[oc + 1] = static_cast<int8_t>(detail::add_zero_point_sat8(detail::rescale_plain(r1, acc[3]), zero_point));
+      }
+      return;
+    }
+    oa[oc] = s8(acc[0], r0);
+    oa[oc + 1] = s8(acc[1], r1);
+    if (!single) {
+      ob[oc] = s8(acc[2], r0);
+      ob[oc + 1] = s8(acc[3], r1);
+    }
+  }
 };
 
 
@@ -111,13 +133,7 @@ void conv2d_s8_c4(const int8_t* in, int32_t in_zero_point, const Conv2dDims& d, 
       acc[0] = acc[2] = bias != nullptr ? bias[oc] : 0;
       acc[1] = acc[3] = bias != nullptr ? bias[oc + 1] : 0;
       detail::dot2x2_groups(ab, groups, w0 + oc * w_taps, w_taps, acc);
-      const detail::Rescale r0 = os.rescale_of(oc), r1 = os.rescale_of(oc + 1);
-      oa[oc] = os.s8(acc[0], r0);
-      oa[oc + 1] = os.s8(acc[1], r1);
-      if (!single) {
-        ob[oc] = os.s8(acc[2], r0);
-        ob[oc + 1] = os.s8(acc[3], r1);
-      }
+      os.store_2x2(acc, oc, single, oa, ob);
     }
     if (oc < d.out_c) {  // odd last channel: one weight row against both patches
       int32_t a = bias != nullptr ? bias[oc] : 0, b = a;
@@ -227,13 +243,7 @@ void conv2d_s8_bytes(const int8_t* in, int32_t in_zero_point, const Conv2dDims& 
           acc[3] += xb * w[taps + i];
         }
       }
-      const detail::Rescale r0 = os.rescale_of(oc), r1 = os.rescale_of(oc + 1);
-      oa[oc] = os.s8(acc[0], r0);
-      oa[oc + 1] = os.s8(acc[1], r1);
-      if (!single) {
-        ob[oc] = os.s8(acc[2], r0);
-        ob[oc + 1] = os.s8(acc[3], r1);
-      }
+      os.store_2x2(acc, oc, single, oa, ob);
     }
     if (oc < d.out_c) {  // odd last channel (the last row): plain loop over the bytes
       int32_t a = bias != nullptr ? bias[oc] : 0, b = a;

@@ -62,6 +62,33 @@ inline int32_t rescale(const Rescale& r, int32_t acc) {
   return (h >> r.right) + ((h & r.mask) > threshold ? 1 : 0);
 }
 
+// The common case of rescale: shift <= 0 and multiplier != INT32_MIN (no left shift, no
+// saturating product), decided once per channel instead of per output.
+inline bool rescale_is_plain(const Rescale& r) { return r.left == 0 && r.multiplier != fx::kInt32Min; }
+
+inline int32_t rescale_plain(const Rescale& r, int32_t acc) {
+#if defined(__ARM_FEATURE_DSP) && defined(__thumb2__)
+  uint32_t lo = 0x40000000u;
+  int32_t hi = 0;
+  __asm__("smlal %[lo], %[hi], %[a], %[m]" : [lo] "+r"(lo), [hi] "+r"(hi) : [a] "r"(acc), [m] "r"(r.multiplier));
+  const int32_t h = static_cast<int32_t>((lo >> 31) | (static_cast<uint32_t>(hi) << 1));
+#else
+  const int32_t h = static_cast<int32_t>((static_cast<int64_t>(acc) * r.multiplier + (int64_t{1} << 30)) >> 31);
+#endif
+  const int32_t threshold = (r.mask >> 1) + static_cast<int32_t>(static_cast<uint32_t>(h) >> 31);
+  return (h >> r.right) + ((h & r.mask) > threshold ? 1 : 0);
+}
+
+// v + zp saturated to int8: the output stage when act_min = -128 and act_max = 127.
+inline int32_t add_zero_point_sat8(int32_t v, int32_t zp) {
+#if defined(__ARM_FEATURE_DSP)
+  return __builtin_arm_ssat(__builtin_arm_qadd(v, zp), 8);
+#else
+  const int64_t s = static_cast<int64_t>(v) + zp;
+  return s < -128 ? -128 : (s > 127 ? 127 : static_cast<int32_t>(s));
+#endif
+}
+
 inline int32_t requantize(int32_t acc, int32_t multiplier, int32_t shift) {
   return rescale(make_rescale(multiplier, shift), acc);
 }
