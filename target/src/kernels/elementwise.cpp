@@ -25,8 +25,17 @@ void add_s8(const int8_t* in1, const int8_t* in2, int32_t count, const AddParams
       table1[v + 128] = detail::rescale(r1, detail::saturating_left_shift(v - zp1, left));
       table2[v + 128] = detail::rescale(r2, detail::saturating_left_shift(v - zp2, left));
     }
+    const int32_t* t1 = table1 + 128;
+    const int32_t* t2 = table2 + 128;
+    if (detail::rescale_is_plain(ro) && lo == -128 && hi == 127) {  // the usual parameters
+      for (int32_t i = 0; i < count; ++i) {
+        const int32_t sum = fx::saturate_to_int32(static_cast<int64_t>(t1[in1[i]]) + t2[in2[i]]);
+        out[i] = static_cast<int8_t>(detail::add_zero_point_sat8(detail::rescale_plain(ro, sum), zpo));
+      }
+      return;
+    }
     for (int32_t i = 0; i < count; ++i) {
-      const int32_t sum = fx::saturate_to_int32(static_cast<int64_t>(table1[in1[i] + 128]) + table2[in2[i] + 128]);
+      const int32_t sum = fx::saturate_to_int32(static_cast<int64_t>(t1[in1[i]]) + t2[in2[i]]);
       const int32_t v = detail::rescale(ro, sum);
       out[i] = static_cast<int8_t>(clamp(fx::saturate_to_int32(static_cast<int64_t>(v) + zpo), lo, hi));
     }

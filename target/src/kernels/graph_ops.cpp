@@ -1,7 +1,10 @@
 // The DP-GA graph's own integer operations (attention P x V, FiLM, concatenation, keypoint head,
 // override merge, conversions, DDIM step, actions), exactly as docs/quantization.md section 2 and
 // docs/model-format.md section 3.5 define them.
+#include <string.h>
+
 #include "dpga/dpga.h"
+#include "dot_internal.h"  // DPGA_KERNELS_SIMD32 and the ACLE intrinsics
 #include "dpga_shared/fixed_point.h"
 #include "requant_internal.h"
 
@@ -31,6 +34,34 @@ void pv_s16_s8(const int16_t* p, const int8_t* v, int32_t v_zero_point, int32_t 
                int32_t head, int32_t head_dim, int32_t multiplier, int32_t shift, int32_t out_zero_point, int8_t* out) {
   const int32_t c0 = head * head_dim;
   const detail::Rescale rs = detail::make_rescale(multiplier, shift);
+#if defined(DPGA_KERNELS_SIMD32)
+  // Arm DSP path: the head's V columns transposed into int16 pairs (v_k - zp, v_k+1 - zp) once,
+  // so each output is lk / 2 SMLAD against the probability row read two at a time; same sums.
+  constexpr int32_t kMaxPackedV = 1024;  // words
+  if (lk % 2 == 0 && head_dim * (lk / 2) <= kMaxPackedV) {
+    uint32_t vt[kMaxPackedV];
+    const int32_t words = lk / 2;
+    for (int32_t n = 0; n < head_dim; ++n)
+      for (int32_t w = 0; w < words; ++w) {
+        const int32_t lo = v[(2 * w) * e + c0 + n] - v_zero_point, hi = v[(2 * w + 1) * e + c0 + n] - v_zero_point;
+        vt[n * words + w] = (static_cast<uint32_t>(lo) & 0xFFFFu) | (static_cast<uint32_t>(hi) << 16);
+      }
+    for (int32_t m = 0; m < lq; ++m) {
+      const int16_t* pr = p + m * lk;
+      for (int32_t n = 0; n < head_dim; ++n) {
+        const uint32_t* q = vt + n * words;
+        int32_t acc = 0;
+        for (int32_t w = 0; w < words; ++w) {
+          uint32_t pp;
+          memcpy(&pp, pr + 2 * w, 4);  // (p_2w, p_2w+1), little-endian halves
+          acc = __smlad(pp, q[w], acc);
+        }
+        out[m * e + c0 + n] = out8(detail::rescale(rs, acc), out_zero_point);
+      }
+    }
+    return;
+  }
+#endif
   for (int32_t m = 0; m < lq; ++m)
     for (int32_t n = 0; n < head_dim; ++n) {
       int32_t acc = 0;  // lk <= 256: 256 * 32767 * 255 < 2^31

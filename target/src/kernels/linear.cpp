@@ -1,5 +1,7 @@
 // Fully connected layers and activation x activation products (attention), int8, int32
 // accumulators, output stage per channel (linear) or per tensor (matmul).
+#include <string.h>
+
 #include "dpga/dpga.h"
 #include "dot_internal.h"
 #include "requant_internal.h"
@@ -28,6 +30,39 @@ void linear_s8(const int8_t* in, int32_t in_zero_point, int32_t batch, int32_t i
 
 void matmul_s8(const int8_t* a, int32_t a_zero_point, const int8_t* b, int32_t b_zero_point, int32_t m, int32_t n,
                int32_t k, const Requant& rq, int8_t* out) {
+#if defined(DPGA_KERNELS_SIMD32)
+  // Arm DSP path (attention scores, k = head_dim): both operands as SMLAD pairs with their zero
+  // points subtracted, B packed once for all rows of A; the same integer sums.
+  constexpr int32_t kMaxPackedB = 1024, kMaxPackedA = 128;  // words
+  if (k % 4 == 0 && n * (k / 2) <= kMaxPackedB && k / 2 <= kMaxPackedA) {
+    const uint32_t za = (static_cast<uint32_t>(a_zero_point) & 0xFFFFu) | (static_cast<uint32_t>(a_zero_point) << 16);
+    const uint32_t zb = (static_cast<uint32_t>(b_zero_point) & 0xFFFFu) | (static_cast<uint32_t>(b_zero_point) << 16);
+    uint32_t bp[kMaxPackedB], ap[kMaxPackedA];
+    const int32_t words = k / 2;
+    for (int32_t j = 0; j < n; ++j)
+      for (int32_t g = 0; g < k / 4; ++g) {
+        uint32_t v;
+        memcpy(&v, b + j * k + 4 * g, 4);
+        bp[j * words + 2 * g] = __ssub16(__sxtb16(v), zb);
+        bp[j * words + 2 * g + 1] = __ssub16(detail::sxtb16_ror8(v), zb);
+      }
+    for (int32_t i = 0; i < m; ++i) {
+      for (int32_t g = 0; g < k / 4; ++g) {
+        uint32_t v;
+        memcpy(&v, a + i * k + 4 * g, 4);
+        ap[2 * g] = __ssub16(__sxtb16(v), za);
+        ap[2 * g + 1] = __ssub16(detail::sxtb16_ror8(v), za);
+      }
+      const uint32_t* q = bp;
+      for (int32_t j = 0; j < n; ++j, q += words) {
+        int32_t acc = 0;
+        for (int32_t w = 0; w < words; ++w) acc = __smlad(ap[w], q[w], acc);
+        out[i * n + j] = static_cast<int8_t>(detail::output_stage(acc, rq, j));
+      }
+    }
+    return;
+  }
+#endif
   for (int32_t i = 0; i < m; ++i) {
     const int8_t* ar = a + i * k;
     for (int32_t j = 0; j < n; ++j) {

@@ -30,6 +30,33 @@ inline int32_t normalised_q11(int64_t v) {
 #endif
 }
 
+// z gamma + beta saturated to int32 (|z gamma| <= 2^30, so this is fx::saturate_to_int32 of the
+// int64 sum).
+inline int32_t sat_add(int32_t a, int32_t b) {
+#if defined(DPGA_KERNELS_SIMD32)
+  return __qadd(a, b);
+#else
+  return fx::saturate_to_int32(static_cast<int64_t>(a) + b);
+#endif
+}
+
+// v + zp saturated to Out's range (int8 or int16).
+template <typename Out>
+inline int32_t saturate_out(int32_t v, int32_t zp);
+template <>
+inline int32_t saturate_out<int8_t>(int32_t v, int32_t zp) {
+  return detail::add_zero_point_sat8(v, zp);
+}
+template <>
+inline int32_t saturate_out<int16_t>(int32_t v, int32_t zp) {
+#if defined(DPGA_KERNELS_SIMD32)
+  return __ssat(__qadd(v, zp), 16);
+#else
+  const int64_t s = static_cast<int64_t>(v) + zp;
+  return s < -32768 ? -32768 : (s > 32767 ? 32767 : static_cast<int32_t>(s));
+#endif
+}
+
 template <typename Out>
 void group_norm(const int8_t* in, int32_t len, int32_t channels, const NormParams& p, const Requant& rq, Out* out) {
   const int32_t per_group = channels / p.groups;
@@ -39,6 +66,7 @@ void group_norm(const int8_t* in, int32_t len, int32_t channels, const NormParam
   // per-element product is one 32 x 32 -> 64 multiply; otherwise the int64 form as specified.
   const bool narrow = zp >= -255 && zp <= 255 && n < (int64_t{1} << 21);
   const int32_t out_zp = rq.out_zero_point, lo = rq.act_min, hi = rq.act_max;
+  constexpr int32_t kOutMin = sizeof(Out) == 1 ? -128 : -32768, kOutMax = sizeof(Out) == 1 ? 127 : 32767;
   for (int32_t g = 0; g < p.groups; ++g) {
     const int32_t c0 = g * per_group;
     int64_t s1 = 0, s2 = 0;
@@ -50,8 +78,17 @@ void group_norm(const int8_t* in, int32_t len, int32_t channels, const NormParam
       }
     int64_t var_n2 = n * s2 - s1 * s1 + p.epsilon_n2;
     if (var_n2 < 1) var_n2 = 1;
+    // The specified loop "++q while q < 30 and V << (2q + 2) < 2^62", in closed form where no bit
+    // is shifted out on the way (bitlen(V) <= 62): it stops at the first q with bitlen(V) + 2q +
+    // 2 > 62, or at 30. Larger V (whose shifts wrap) take the loop itself.
+    const int bits = fx::bit_length_u64(static_cast<uint64_t>(var_n2));
     int q = 0;
-    while (q < 30 && (static_cast<uint64_t>(var_n2) << (2 * q + 2)) < (uint64_t{1} << 62)) ++q;
+    if (bits <= 62) {
+      q = bits > 60 ? 0 : (60 - bits) / 2 + 1;
+      if (q > 30) q = 30;
+    } else {
+      while (q < 30 && (static_cast<uint64_t>(var_n2) << (2 * q + 2)) < (uint64_t{1} << 62)) ++q;
+    }
     const uint64_t r = fx::isqrt_u64(static_cast<uint64_t>(var_n2) << (2 * q));
     const uint64_t numerator = uint64_t{1} << (30 + q);
     const int64_t inv = static_cast<int64_t>((numerator + r / 2) / r);
@@ -60,22 +97,28 @@ void group_norm(const int8_t* in, int32_t len, int32_t channels, const NormParam
       const int32_t i = c * rq.channel_stride;
       const detail::Rescale rs = detail::make_rescale(rq.multiplier[i], rq.shift[i]);
       const int32_t gamma = p.gamma[c], beta = p.beta[c];
-      for (int32_t t = 0; t < len; ++t) {
+      const int8_t* x = in + c;
+      Out* o = out + c;
+      if (narrow && detail::rescale_is_plain(rs) && lo == kOutMin && hi == kOutMax) {
+        // The usual parameters: int32 product, no left shift, the output type's whole range.
+        const int32_t n32 = static_cast<int32_t>(n), s1_32 = static_cast<int32_t>(s1), inv32 = static_cast<int32_t>(inv);
+        for (int32_t t = 0; t < len; ++t, x += channels, o += channels) {
+          const int32_t centred = n32 * (*x - zp) - s1_32;
+          const int32_t z = normalised_q11(static_cast<int64_t>(centred) * inv32);
+          *o = static_cast<Out>(saturate_out<Out>(detail::rescale_plain(rs, sat_add(z * gamma, beta)), out_zp));
+        }
+        continue;
+      }
+      for (int32_t t = 0; t < len; ++t, x += channels, o += channels) {
         int32_t z;
         if (narrow) {
-          const int32_t centred = static_cast<int32_t>(n) * (in[t * channels + c] - zp) - static_cast<int32_t>(s1);
+          const int32_t centred = static_cast<int32_t>(n) * (*x - zp) - static_cast<int32_t>(s1);
           z = normalised_q11(static_cast<int64_t>(centred) * static_cast<int32_t>(inv));
         } else {
-          const int64_t centred = n * (in[t * channels + c] - zp) - s1;
+          const int64_t centred = n * (*x - zp) - s1;
           z = normalised_q11(centred * inv);
         }
-        // |z gamma| <= 2^30, so the int64 sum saturated to int32 is fx::saturate_to_int32 of it.
-#if defined(DPGA_KERNELS_SIMD32)
-        const int32_t acc = __qadd(z * gamma, beta);
-#else
-        const int32_t acc = fx::saturate_to_int32(static_cast<int64_t>(z * gamma) + beta);
-#endif
-        out[t * channels + c] = static_cast<Out>(detail::add_zero_point_clamp(detail::rescale(rs, acc), out_zp, lo, hi));
+        *o = static_cast<Out>(detail::add_zero_point_clamp(detail::rescale(rs, sat_add(z * gamma, beta)), out_zp, lo, hi));
       }
     }
   }
