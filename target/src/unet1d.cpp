@@ -5,7 +5,8 @@
 #include "dpga/dpga.h"
 #include "dpga_shared/fixed_point.h"
 #include "dpga_shared/gaussian.h"
-#include "kernels/dot_internal.h"  // dot_s8: sum (x - zp) w, SMLAD where the core has it
+#include "kernels/dot_internal.h"      // dot_s8: sum (x - zp) w, SMLAD where the core has it
+#include "kernels/requant_internal.h"  // requantize restated for 32-bit cores
 #include "model_internal.h"
 
 namespace dpga {
@@ -64,8 +65,8 @@ void res_block(const Model& m, const ArenaPlan& plan, int32_t r, int32_t step, c
   for (int32_t c = 0; c < out; ++c) {
     const int32_t as = fx::saturate_to_int32(int64_t(G[c]) + T[c]);
     const int32_t ab = fx::saturate_to_int32(int64_t(G[out + c]) + T[out + c]);
-    Sc[c] = fx::saturate_to_int16(fx::requantize(as, M[c], S[c]));
-    Bc[c] = fx::requantize(ab, M[out + c], S[out + c]);
+    Sc[c] = fx::saturate_to_int16(kernels::detail::requantize(as, M[c], S[c]));  // == fx::requantize
+    Bc[c] = kernels::detail::requantize(ab, M[out + c], S[out + c]);
   }
   const int32_t* fp = sec_i32(m, U, b + fmt::unet::kFilm, fmt::kParams);
   kernels::film_s8(w[1], fp[0], len, out, Sc, Bc, fp[1], fp[2], fp[3], w[2]);

@@ -243,6 +243,39 @@ void test_conv1d_and_transpose() {
   hash_bytes(outt, sizeof outt);
 }
 
+// Transposed conv1d with channels a multiple of 4 (the Arm gather-form path): Upsample1d's
+// k4 s2 p1, k3 s2 p0 and k3 s1 p1, odd lengths (a last single output per stride class) and an
+// odd channel count, against the per-output gather.
+void test_conv_transpose_c4() {
+  static int8_t in[5 * 8], w[5 * 4 * 8], out[11 * 5];
+  static int32_t bias[5], scratch[11 * 5];
+  struct Up { int32_t k, stride, pad; };
+  const Up ups[3] = {{4, 2, 1}, {3, 2, 0}, {3, 1, 1}};
+  int32_t mismatches = 0;
+  uint32_t stream = 90;
+  for (const Up& u : ups) {
+    fill_s8(in, sizeof in, stream++);
+    fill_s8(w, sizeof w, stream++, -127, 127);
+    fill_s32(bias, 5, stream++, 800);
+    fill_requant(g_m, g_s, 5, stream++);
+    const Requant rq{g_m, g_s, 1, 4, -128, 127};
+    const int32_t out_len = (5 - 1) * u.stride - 2 * u.pad + u.k;
+    conv_transpose1d_s8(in, 3, 5, 8, w, bias, out_len, 5, u.k, u.stride, u.pad, rq, scratch, out);
+    for (int32_t t = 0; t < out_len; ++t)
+      for (int32_t oc = 0; oc < 5; ++oc) {
+        int32_t acc = bias[oc];
+        for (int32_t j = 0; j < u.k; ++j) {
+          const int32_t num = t + u.pad - j;
+          if (num < 0 || num % u.stride != 0 || num / u.stride >= 5) continue;
+          for (int32_t c = 0; c < 8; ++c) acc += (in[(num / u.stride) * 8 + c] - 3) * w[(oc * u.k + j) * 8 + c];
+        }
+        mismatches += out[t * 5 + oc] != ref_out(acc, rq, oc);
+      }
+    hash_bytes(out, static_cast<size_t>(out_len * 5));
+  }
+  DPGA_CHECK_EQ(mismatches, 0);
+}
+
 // int16 paths: the U-Net's first conv (x_t int16 -> int8) and last conv (int8 -> eps int16).
 void test_conv1d_int16_paths() {
   static int16_t x16[16 * 7], out16[16 * 5];
@@ -663,7 +696,7 @@ void test_graph_ops() {
   hash_bytes(act, sizeof act);
 }
 
-constexpr uint32_t kKernelsHash = 0xb0ff88a5u;  // x86-64
+constexpr uint32_t kKernelsHash = 0xb6c2f16du;  // x86-64
 
 }  // namespace
 
@@ -673,6 +706,7 @@ int main(int argc, char** argv) {
   test_conv_pair_shapes();
   test_odd_shapes();
   test_conv1d_and_transpose();
+  test_conv_transpose_c4();
   test_conv1d_int16_paths();
   test_linear_matmul();
   test_elementwise();

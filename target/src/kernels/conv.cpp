@@ -258,6 +258,65 @@ void conv2d_s8_bytes(const int8_t* in, int32_t in_zero_point, const Conv2dDims& 
     }
   }
 }
+
+// Transposed conv1d, in_c % 4 == 0, in gather form on the 2x2 path: output t takes the taps j
+// with (t + pad - j) divisible by the stride, from input i = (t + pad - j) / stride (none where i
+// is outside). Outputs t and t + stride use the same taps from inputs i and i + 1, so they are
+// the pair; per tap one weight segment [oc][j][:], both outputs' pixels gathered as pairs.
+void conv_transpose1d_s8_c4(const int8_t* in, int32_t in_zero_point, int32_t in_len, int32_t in_c,
+                            const int8_t* weights, const int32_t* bias, int32_t out_len, int32_t out_c, int32_t k,
+                            int32_t stride, int32_t pad, const Requant& rq, int8_t* out) {
+  uint32_t ab[kMaxC4Taps];
+  const OutStage os(rq);
+  const uint32_t zp_pair = (static_cast<uint32_t>(in_zero_point) & 0xFFFFu) | (static_cast<uint32_t>(in_zero_point) << 16);
+  const int32_t groups = in_c >> 2, w_row = k * in_c;
+  for (int32_t r = 0; r < stride && r < out_len; ++r)
+    for (int32_t ta = r; ta < out_len; ta += 2 * stride) {
+      const int32_t tb = ta + stride;
+      const bool single = tb >= out_len;
+      int32_t taps[kMaxC4Taps / 4];
+      int32_t segments = 0;
+      for (int32_t j = 0; j < k; ++j) {
+        const int32_t num = ta + pad - j;
+        if (num % stride != 0) continue;  // C++ remainder: 0 for every multiple, negative ones too
+        const int32_t ia = num / stride, ib = single ? ia : ia + 1;
+        uint32_t* dst = ab + 4 * groups * segments;
+        pixel_pairs(ia >= 0 && ia < in_len ? in + ia * in_c : nullptr, zp_pair, groups, dst);
+        pixel_pairs(ib >= 0 && ib < in_len ? in + ib * in_c : nullptr, zp_pair, groups, dst + 2);
+        taps[segments++] = j;
+      }
+      int8_t* oa = out + ta * out_c;
+      int8_t* ob = single ? oa : out + tb * out_c;
+      int32_t oc = 0;
+      for (; oc + 2 <= out_c; oc += 2) {
+        int32_t acc[4];
+        acc[0] = acc[2] = bias != nullptr ? bias[oc] : 0;
+        acc[1] = acc[3] = bias != nullptr ? bias[oc + 1] : 0;
+        for (int32_t sgm = 0; sgm < segments; ++sgm)
+          detail::dot2x2_groups(ab + 4 * groups * sgm, groups, weights + oc * w_row + taps[sgm] * in_c, w_row, acc);
+        os.store_2x2(acc, oc, single, oa, ob);
+      }
+      if (oc < out_c) {  // odd last channel
+        int32_t a = bias != nullptr ? bias[oc] : 0, b = a;
+        for (int32_t sgm = 0; sgm < segments; ++sgm) {
+          const uint32_t* pr = ab + 4 * groups * sgm;
+          const int8_t* w = weights + oc * w_row + taps[sgm] * in_c;
+          for (int32_t g = 0; g < groups; ++g, w += 4, pr += 4) {
+            uint32_t q;
+            memcpy(&q, w, 4);
+            const uint32_t we = __sxtb16(q), wo = detail::sxtb16_ror8(q);
+            a = __smlad(pr[0], we, a);
+            a = __smlad(pr[1], wo, a);
+            b = __smlad(pr[2], we, b);
+            b = __smlad(pr[3], wo, b);
+          }
+        }
+        const detail::Rescale rr = os.rescale_of(oc);
+        oa[oc] = os.s8(a, rr);
+        if (!single) ob[oc] = os.s8(b, rr);
+      }
+    }
+}
 }  // namespace
 #endif
 
@@ -361,6 +420,12 @@ void conv1d_s16_s8(const int16_t* in, int32_t in_len, int32_t in_c, const int8_t
 void conv_transpose1d_s8(const int8_t* in, int32_t in_zero_point, int32_t in_len, int32_t in_c,
                          const int8_t* weights, const int32_t* bias, int32_t out_len, int32_t out_c, int32_t k,
                          int32_t stride, int32_t pad, const Requant& rq, int32_t* scratch, int8_t* out) {
+#if defined(DPGA_KERNELS_SIMD32)
+  if (in_c % 4 == 0 && in_c * ((k + stride - 1) / stride) <= kMaxC4Taps && stride > 0) {
+    conv_transpose1d_s8_c4(in, in_zero_point, in_len, in_c, weights, bias, out_len, out_c, k, stride, pad, rq, out);
+    return;
+  }
+#endif
   for (int32_t t = 0; t < out_len; ++t)
     for (int32_t oc = 0; oc < out_c; ++oc) scratch[t * out_c + oc] = bias != nullptr ? bias[oc] : 0;
   // Scatter: input position i, tap j -> output t = i * stride + j - pad.
