@@ -322,6 +322,8 @@ IntTracker::Result IntTracker::track_point(const Pyramid& prev, const Pyramid& n
       if (config_.max_error_q8 > 0 && res.error_q8 > config_.max_error_q8) res.status = kLostHighError;
     }
   }
+  // n fits int32 unless a saturated step at the top of a pyramid of 5+ levels is doubled past
+  // 2^31 (§6 does not bound it); the cast then wraps, which is what the target returns today.
   res.x_q16 = static_cast<int32_t>(nx);
   res.y_q16 = static_cast<int32_t>(ny);
   return res;

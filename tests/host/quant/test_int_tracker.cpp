@@ -6,10 +6,12 @@
 // rounding anywhere makes the tracks (and this test) differ.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <random>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "../tracker/synthetic_sequence.h"
@@ -141,6 +143,23 @@ std::vector<Frame> textured_sequence(uint32_t seed, int w, int h, int frames, do
   return out;
 }
 
+// Stripes and a slanted step edge on alternate frames, moving by 0.43 px a frame: windows whose
+// gradient matrix is almost rank one.
+std::vector<Frame> degenerate_sequence(int w, int h, int frames) {
+  std::vector<Frame> out;
+  for (int t = 0; t < frames; ++t) {
+    Frame f(static_cast<size_t>(w) * h);
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < w; ++x) {
+        const double edge = (x - 0.43 * t) * 0.9 + 0.013 * y;
+        const double v = t % 2 ? 128 + 90 * std::sin(0.7 * edge) : (edge > w / 2 ? 200.0 : 40.0) + 0.02 * y;
+        f[static_cast<size_t>(y) * w + x] = static_cast<uint8_t>(std::lround(std::clamp(v, 0.0, 255.0)));
+      }
+    out.push_back(f);
+  }
+  return out;
+}
+
 // Flattens a rectangle of every frame to one grey value (low texture), and adds a faint
 // one-grey-level ramp in another (texture at the min-eigenvalue threshold).
 void add_flat_regions(std::vector<Frame>* frames, int w, int h) {
@@ -259,6 +278,22 @@ TEST(IntTracker, EqualsTheTargetOnSyntheticSequences) {
     compare_sequence("noise", int_tracker_default_config(w, h), noise, tracks, probes, &tally);
   }
 
+  // Near-degenerate windows (straight stripes and one slanted edge: G almost rank one) with
+  // the texture checks off, so the solve's steps grow until they saturate at 2048 px; deep
+  // pyramids double such a step at every level below.
+  for (const auto& [dw, dh, win, levels] :
+       std::vector<std::tuple<int, int, int, int>>{{w, h, 3, 3}, {w, h, 5, 3}, {w, h, 21, 3}, {320, 224, 11, 7},
+                                                   {320, 224, 5, 7}}) {
+    IntTrackerConfig cfg = int_tracker_default_config(dw, dh);
+    cfg.window = win;
+    cfg.max_level = levels;
+    cfg.min_eig_q20 = 0;
+    cfg.max_error_q8 = 0;
+    compare_sequence("degenerate " + std::to_string(dw) + "x" + std::to_string(dh) + " w" + std::to_string(win), cfg,
+                     degenerate_sequence(dw, dh, 6), point_grid(dw, dh, 9, 7, 14.0, 15),
+                     point_grid(dw, dh, 12, 9, 40.0, 16), &tally);
+  }
+
   // Extreme inputs: clamped to +-8192 px, far outside, exactly on the bounds of the window check.
   {
     const int hw = 10;
@@ -277,6 +312,37 @@ TEST(IntTracker, EqualsTheTargetOnSyntheticSequences) {
   EXPECT_EQ(tally.mismatched, 0);
   // The sequences exercise every status (a test that never loses a track checks less).
   for (int s = 0; s < 4; ++s) EXPECT_GT(tally.by_status[s], 20) << "status " << s;
+}
+
+// The reference on its own: on textured frames with known sub-pixel motion its tracks follow the
+// truth (docs/fixed-point.md §6 reports a median error of 0.0077 px for the target on such frames),
+// so agreeing with the target also means agreeing with the motion.
+TEST(IntTracker, FollowsKnownSubPixelMotion) {
+  const int w = 128, h = 96, frames = 10;
+  const double step_x = 0.37, step_y = -0.23;
+  const std::vector<Frame> seq = textured_sequence(7, w, h, frames, step_x, step_y, {});
+  IntTracker ref(int_tracker_default_config(w, h));
+  ref.set_reference(seq[0].data());
+  Points tracks;
+  for (int y = 20; y <= h - 20; y += 8)
+    for (int x = 20; x <= w - 20; x += 8) tracks.push_back({q16(x + 0.3), q16(y + 0.7)});
+  const Points start = tracks;
+  std::vector<double> errors;
+  for (int t = 1; t < frames; ++t) {
+    const std::vector<IntTracker::Result> r = ref.track(seq[t].data(), tracks);
+    for (size_t i = 0; i < r.size(); ++i) {
+      ASSERT_EQ(r[i].status, IntTracker::kOk) << "frame " << t << " point " << i;
+      tracks[i] = {r[i].x_q16, r[i].y_q16};
+      const double ex = r[i].x_q16 / 65536.0 - (start[i].first / 65536.0 + t * step_x);
+      const double ey = r[i].y_q16 / 65536.0 - (start[i].second / 65536.0 + t * step_y);
+      errors.push_back(std::hypot(ex, ey));
+    }
+  }
+  std::sort(errors.begin(), errors.end());
+  const double median = errors[errors.size() / 2], p90 = errors[errors.size() * 9 / 10];
+  std::printf("known motion: %zu point-frames, median error %.4f px, p90 %.4f px\n", errors.size(), median, p90);
+  EXPECT_LT(median, 0.05);
+  EXPECT_LT(p90, 0.25);
 }
 
 TEST(IntTracker, EqualsTheTargetOnRecordedEpisodes) {
