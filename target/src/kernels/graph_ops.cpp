@@ -73,6 +73,18 @@ void pv_s16_s8(const int16_t* p, const int8_t* v, int32_t v_zero_point, int32_t 
 void film_s8(const int8_t* h, int32_t h_zero_point, int32_t len, int32_t channels, const int16_t* scale,
              const int32_t* bias, int32_t multiplier, int32_t shift, int32_t out_zero_point, int8_t* out) {
   const detail::Rescale rs = detail::make_rescale(multiplier, shift);
+#if defined(DPGA_KERNELS_SIMD32)
+  // With |zp| <= 32767 the product scale (h - zp) fits int32 (< 2^15 * 32895), so the saturated
+  // int64 sum is QADD of it and the bias.
+  if (h_zero_point >= -32767 && h_zero_point <= 32767 && detail::rescale_is_plain(rs)) {
+    for (int32_t t = 0; t < len; ++t)
+      for (int32_t c = 0; c < channels; ++c) {
+        const int32_t pre = __qadd(scale[c] * (h[t * channels + c] - h_zero_point), bias[c]);
+        out[t * channels + c] = out8(detail::rescale_plain(rs, pre), out_zero_point);
+      }
+    return;
+  }
+#endif
   for (int32_t t = 0; t < len; ++t)
     for (int32_t c = 0; c < channels; ++c) {
       const int64_t pre = static_cast<int64_t>(scale[c]) * (h[t * channels + c] - h_zero_point) + bias[c];
