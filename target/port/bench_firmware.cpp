@@ -8,6 +8,7 @@
 #include "dpga/dpga.h"
 #include "dpga_example_scene.h"
 #include "dpga_port.h"
+#include "../src/model_internal.h"  // the policy step's stages, timed one by one below
 #include "random_model.h"  // tests/target: random-weight blob of given sizes (until models/ has m7)
 
 namespace {
@@ -146,6 +147,20 @@ int main() {
     dpga::policy_step(&policy, dpga::PolicyInput{frames, state, 7u + uint64_t(step)}, &out);
     report(step == 0 ? "policy_step m7 (first after reset)" : "policy_step m7", dpga_port_ticks() - t0, milli_ipt);
   }
+
+  // The step's stages on the state the last step left (the same work policy_step does for them):
+  // the encoder on one frame, the FiLM accumulators, 8 DDIM steps over the U-Net.
+  int8_t f[2 * 64];
+  int32_t p[2 * 2];
+  t0 = dpga_port_ticks();
+  dpga::detail::encode_camera(model, 0, g_rgb, f, p);
+  report("  stage: encoder (backbone + transformer + head)", dpga_port_ticks() - t0, milli_ipt);
+  t0 = dpga_port_ticks();
+  dpga::detail::film_accumulate(model);
+  report("  stage: FiLM accumulators", dpga_port_ticks() - t0, milli_ipt);
+  t0 = dpga_port_ticks();
+  dpga::detail::ddim_sample(model, 8u, nullptr);
+  report("  stage: 8 DDIM steps (U-Net)", dpga_port_ticks() - t0, milli_ipt);
 
   // Budget check (instructions, only where they are measured): a tracker step <= 4 M.
   if (milli_ipt != 0 && worst * milli_ipt / 1000u > 4000000u) {

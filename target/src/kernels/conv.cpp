@@ -263,6 +263,8 @@ void conv2d_s8_bytes(const int8_t* in, int32_t in_zero_point, const Conv2dDims& 
 // with (t + pad - j) divisible by the stride, from input i = (t + pad - j) / stride (none where i
 // is outside). Outputs t and t + stride use the same taps from inputs i and i + 1, so they are
 // the pair; per tap one weight segment [oc][j][:], both outputs' pixels gathered as pairs.
+constexpr int32_t kMaxTransposeTaps = 32;  // kernel taps of the gather-form path (m7: 4)
+
 void conv_transpose1d_s8_c4(const int8_t* in, int32_t in_zero_point, int32_t in_len, int32_t in_c,
                             const int8_t* weights, const int32_t* bias, int32_t out_len, int32_t out_c, int32_t k,
                             int32_t stride, int32_t pad, const Requant& rq, int8_t* out) {
@@ -274,7 +276,7 @@ void conv_transpose1d_s8_c4(const int8_t* in, int32_t in_zero_point, int32_t in_
     for (int32_t ta = r; ta < out_len; ta += 2 * stride) {
       const int32_t tb = ta + stride;
       const bool single = tb >= out_len;
-      int32_t taps[kMaxC4Taps / 4];
+      int32_t taps[kMaxTransposeTaps];
       int32_t segments = 0;
       for (int32_t j = 0; j < k; ++j) {
         const int32_t num = ta + pad - j;
@@ -448,7 +450,7 @@ void conv_transpose1d_s8(const int8_t* in, int32_t in_zero_point, int32_t in_len
                          const int8_t* weights, const int32_t* bias, int32_t out_len, int32_t out_c, int32_t k,
                          int32_t stride, int32_t pad, const Requant& rq, int32_t* scratch, int8_t* out) {
 #if defined(DPGA_KERNELS_SIMD32)
-  if (in_c % 4 == 0 && in_c * ((k + stride - 1) / stride) <= kMaxC4Taps && stride > 0) {
+  if (in_c % 4 == 0 && stride > 0 && k <= kMaxTransposeTaps && in_c * ((k + stride - 1) / stride) <= kMaxC4Taps) {
     conv_transpose1d_s8_c4(in, in_zero_point, in_len, in_c, weights, bias, out_len, out_c, k, stride, pad, rq, out);
     return;
   }
