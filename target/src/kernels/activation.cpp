@@ -7,7 +7,8 @@ namespace dpga {
 namespace kernels {
 
 void lut_s8(const int8_t* in, int32_t count, const int8_t* table256, int8_t* out) {
-  for (int32_t i = 0; i < count; ++i) out[i] = table256[in[i] + 128];
+  const int8_t* centre = table256 + 128;  // indexed by the signed value directly
+  for (int32_t i = 0; i < count; ++i) out[i] = centre[in[i]];
 }
 
 void lut_s16(const int16_t* in, int32_t count, const int16_t* table513, int16_t* out) {

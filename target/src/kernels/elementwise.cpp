@@ -29,7 +29,11 @@ void add_s8(const int8_t* in1, const int8_t* in2, int32_t count, const AddParams
     const int32_t* t2 = table2 + 128;
     if (detail::rescale_is_plain(ro) && lo == -128 && hi == 127) {  // the usual parameters
       for (int32_t i = 0; i < count; ++i) {
+#if defined(__ARM_FEATURE_DSP)
+        const int32_t sum = __builtin_arm_qadd(t1[in1[i]], t2[in2[i]]);  // == saturate_to_int32 of the sum
+#else
         const int32_t sum = fx::saturate_to_int32(static_cast<int64_t>(t1[in1[i]]) + t2[in2[i]]);
+#endif
         out[i] = static_cast<int8_t>(detail::add_zero_point_sat8(detail::rescale_plain(ro, sum), zpo));
       }
       return;

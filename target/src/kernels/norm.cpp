@@ -70,12 +70,24 @@ void group_norm(const int8_t* in, int32_t len, int32_t channels, const NormParam
   for (int32_t g = 0; g < p.groups; ++g) {
     const int32_t c0 = g * per_group;
     int64_t s1 = 0, s2 = 0;
-    for (int32_t t = 0; t < len; ++t)
-      for (int32_t c = c0; c < c0 + per_group; ++c) {
-        const int32_t v = in[t * channels + c] - zp;
-        s1 += v;
-        s2 += v * v;
-      }
+    if (narrow && n <= 14000) {  // 14000 * 383^2 < 2^31: both sums exact in int32
+      int32_t a1 = 0, a2 = 0;
+      for (int32_t t = 0; t < len; ++t)
+        for (int32_t c = c0; c < c0 + per_group; ++c) {
+          const int32_t v = in[t * channels + c] - zp;
+          a1 += v;
+          a2 += v * v;
+        }
+      s1 = a1;
+      s2 = a2;
+    } else {
+      for (int32_t t = 0; t < len; ++t)
+        for (int32_t c = c0; c < c0 + per_group; ++c) {
+          const int32_t v = in[t * channels + c] - zp;
+          s1 += v;
+          s2 += v * v;
+        }
+    }
     int64_t var_n2 = n * s2 - s1 * s1 + p.epsilon_n2;
     if (var_n2 < 1) var_n2 = 1;
     // The specified loop "++q while q < 30 and V << (2q + 2) < 2^62", in closed form where no bit
