@@ -10,7 +10,9 @@
 #include <stdint.h>
 #include <string.h>
 
-#if defined(__ARM_FEATURE_SIMD32) && defined(__ARM_FEATURE_DSP)
+// Thumb-2 only (every Cortex-M, and armhf's default): the 2x2 loop's LDRD takes any two
+// registers there, while A32 wants an even/odd pair. A32 builds use the portable loops.
+#if defined(__ARM_FEATURE_SIMD32) && defined(__ARM_FEATURE_DSP) && defined(__thumb2__)
 #include <arm_acle.h>
 #define DPGA_KERNELS_SIMD32 1
 #endif
