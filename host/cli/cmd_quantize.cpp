@@ -25,6 +25,7 @@ using namespace dpga;
 struct Args {
   std::string ckpt, data, out, header, name = "kDpgaModel", config = "models/configs/m7.json", task;
   int calib = 48, heldout = 16;
+  double range_percentile = 100.0;
   long long random_init = -1;
   bool raw_weights = false, json = false;
 } args;
@@ -113,7 +114,7 @@ void run() {
     held = windows(eps, cfg, true, args.heldout);
   }
   Progress bar("quantize", 3, !args.json);
-  quant::QuantizedModel m = quant::quantize_model(*net, sn, an, calib, task);
+  quant::QuantizedModel m = quant::quantize_model(*net, sn, an, calib, task, args.range_percentile);
   if (!eps.empty()) {
     const data::Episode& e0 = eps[0];
     for (int c = 0; c < dims.cameras; ++c)
@@ -161,6 +162,9 @@ cli::Command quantize_command("quantize", "quantize a checkpoint into a .dpga mo
   app.add_option("--random-init", args.random_init, "quantize a randomly initialised model (this seed) on synthetic frames");
   app.add_option("--config", args.config, "model config for --random-init");
   app.add_option("--task", args.task, "task name stored in the blob");
+  app.add_option("--range-percentile", args.range_percentile,
+                 "clip activation ranges to this central percentile of the calibration values (100 = min/max)")
+      ->check(CLI::Range(50.0, 100.0));
   app.add_flag("--raw-weights", args.raw_weights, "use the raw weights instead of the EMA weights");
   cli::add_json_flag(app, args.json);
   app.callback(run);

@@ -801,9 +801,23 @@ std::vector<int32_t> state_to_q16(const std::vector<double>& state) {
   return q;
 }
 
+void Range::clip_to_percentile(double p) {
+  if (kept.empty() || p >= 100.0) return;
+  std::vector<float> v = kept;
+  const auto at = [&](double q) {
+    const size_t k = static_cast<size_t>(std::clamp(q, 0.0, 1.0) * static_cast<double>(v.size() - 1));
+    std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(k), v.end());
+    return static_cast<double>(v[k]);
+  };
+  lo = std::max(lo, at((100.0 - p) / 200.0));
+  hi = std::min(hi, at((100.0 + p) / 200.0));
+}
+
 QuantizedModel quantize_model(policy::DpgaNet<float>& net, const policy::Normalizer& sn, const policy::Normalizer& an,
-                              const std::vector<PolicySample>& calib, const std::string& task) {
+                              const std::vector<PolicySample>& calib, const std::string& task, double range_percentile) {
   require(!calib.empty(), "quantize: no calibration samples");
+  require(range_percentile > 50.0 && range_percentile <= 100.0, "quantize: --range-percentile must be in (50, 100]");
+  Range::reservoir_cap = range_percentile < 100.0 ? 65536 : 0;
   net.set_training(false);
   FloatGraph g(net, sn, an);
   const fmt::Dims& d = g.dims();
@@ -816,6 +830,11 @@ QuantizedModel quantize_model(policy::DpgaNet<float>& net, const policy::Normali
     for (const auto& f : s.frames) enc.push_back(g.encode(f.data()));
     const std::vector<float> mg = g.mish_cond(enc.data(), s.state.data(), nullptr);
     g.sample(mg, seed++);
+  }
+  Range::reservoir_cap = 0;
+  for (auto& [key, r] : ranges) {
+    r.clip_to_percentile(range_percentile);
+    r.kept = {};
   }
   // Emit pass: one sample through every op (every DDIM step for the FiLM step tables).
   QuantizedModel m;

@@ -7,6 +7,7 @@
 //      biases, multipliers/shifts, LUTs, FiLM step tables, DDIM coefficients, A^+) into a
 //      QuantizedModel;
 // and the float-vs-integer report (keypoints in px, DDIM actions RMS from the same noise).
+#include <algorithm>
 #include <cstdint>
 #include <map>
 #include <string>
@@ -27,12 +28,28 @@ struct PolicySample {
   std::vector<double> state;                 // [To * Ds] raw (dataset units)
 };
 
+// A calibrated range: min / max, and with `reservoir_cap` > 0 a uniform reservoir sample of the
+// values (deterministic) from which percentile ranges are taken.
 struct Range {
   double lo = 1e300, hi = -1e300;
+  std::vector<float> kept;
+  uint64_t seen = 0, lcg = 0x2545F4914F6CDD1Dull;
+  static inline size_t reservoir_cap = 0;
   void add(double v) {
     if (v < lo) lo = v;
     if (v > hi) hi = v;
+    if (reservoir_cap == 0) return;
+    ++seen;
+    if (kept.size() < reservoir_cap) {
+      kept.push_back(static_cast<float>(v));
+      return;
+    }
+    lcg = lcg * 6364136223846793005ull + 1442695040888963407ull;
+    const uint64_t j = (lcg >> 11) % seen;
+    if (j < reservoir_cap) kept[j] = static_cast<float>(v);
   }
+  // Narrows [lo, hi] to the (100 - p) / 2 and (100 + p) / 2 percentiles of the kept values.
+  void clip_to_percentile(double p);
 };
 using RangeMap = std::map<uint32_t, Range>;
 
@@ -70,9 +87,11 @@ class FloatGraph {
 // Dimensions of a DP-GA model (its config + variant); throws for variants without a format.
 fmt::Dims dims_of(const policy::PolicyConfig& cfg, policy::Variant variant);
 
+// `range_percentile` < 100 clips every activation range to the central percentile of its
+// calibration values (100 = min / max).
 QuantizedModel quantize_model(policy::DpgaNet<float>& net, const policy::Normalizer& state_norm,
                               const policy::Normalizer& action_norm, const std::vector<PolicySample>& calibration,
-                              const std::string& task);
+                              const std::string& task, double range_percentile = 100.0);
 
 struct QuantReport {
   int samples = 0;
