@@ -27,6 +27,12 @@ endfunction()
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/example_firmware.cpp)
   dpga_target_executable(dpga_example_firmware SOURCES example_firmware.cpp)
   target_include_directories(dpga_example_firmware PRIVATE ${DPGA_ROOT}/tests/target)
+  # The bundled model: the shipped m7 (models/README.md).
+  if(NOT DPGA_FIRMWARE_MODEL)
+    set(DPGA_FIRMWARE_MODEL ${DPGA_ROOT}/models/m7_ring.dpga)
+  endif()
+  target_compile_definitions(dpga_example_firmware PRIVATE DPGA_FIRMWARE_MODEL="${DPGA_FIRMWARE_MODEL}")
+  set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/example_firmware.cpp PROPERTIES OBJECT_DEPENDS ${DPGA_FIRMWARE_MODEL})
 endif()
 # Benchmark: on Cortex-M run with -icount shift=0 so ticks count instructions (docs/target.md).
 dpga_target_executable(dpga_bench_firmware SOURCES bench_firmware.cpp)

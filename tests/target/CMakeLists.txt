@@ -16,11 +16,12 @@ foreach(src ${_tests})
   dpga_target_test(target_test_${stem} SOURCES ${src})
 endforeach()
 
-# The bit-exactness test links the shipped model and its golden vectors (tests/golden/README.md).
+# The bit-exactness test links the shipped model and its golden vectors (tests/golden/README.md);
+# -DDPGA_GOLDEN_MODEL=... -DDPGA_GOLDEN_VECTORS=... check another pair.
 if(TARGET target_test_golden)
   if(NOT DPGA_GOLDEN_MODEL)
-    set(DPGA_GOLDEN_MODEL ${DPGA_ROOT}/tests/golden/m7_random.dpga)
-    set(DPGA_GOLDEN_VECTORS ${DPGA_ROOT}/tests/golden/m7_random.golden)
+    set(DPGA_GOLDEN_MODEL ${DPGA_ROOT}/models/m7_ring.dpga)
+    set(DPGA_GOLDEN_VECTORS ${DPGA_ROOT}/tests/golden/m7_ring.golden)
   endif()
   target_compile_definitions(target_test_golden PRIVATE DPGA_GOLDEN_MODEL="${DPGA_GOLDEN_MODEL}"
                              DPGA_GOLDEN_VECTORS="${DPGA_GOLDEN_VECTORS}")

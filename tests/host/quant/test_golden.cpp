@@ -14,8 +14,8 @@
 namespace dpga::quant {
 namespace {
 
-const char* kModel = "tests/golden/m7_random.dpga";
-const char* kGolden = "tests/golden/m7_random.golden";
+const char* kModel = "models/m7_ring.dpga";
+const char* kGolden = "tests/golden/m7_ring.golden";
 
 std::vector<uint8_t> read_all(const std::string& path) {
   std::ifstream f(path, std::ios::binary);
@@ -65,12 +65,12 @@ TEST(Golden, EpisodesCoverOverridesTrackingAndSaturation) {
   for (const GoldenEpisode& ep : in.episodes) (ep.clicks.empty() ? without : with) += 1;
   EXPECT_GE(with, 4);
   EXPECT_GE(without, 1);
-  // Episode 1 tracks its dynamic keypoint (where the model has one: the random-weight stand-in
-  // was quantized without a dataset, so all its keypoints are static): the position moves.
+  // Episode 1 tracks the model's dynamic keypoint (the ring's): the position moves.
   const std::vector<uint8_t> blob = read_all(kModel);
   const QuantizedModel m = parse_blob(blob.data(), blob.size());
-  if (!m.keypoint_dynamic.empty() && m.keypoint_dynamic[0])
-    EXPECT_NE(g.at("ep1/c01/tracked_px_q16").values, g.at("ep1/c07/tracked_px_q16").values);
+  ASSERT_FALSE(m.keypoint_dynamic.empty());
+  EXPECT_EQ(m.keypoint_dynamic[0], 1);
+  EXPECT_NE(g.at("ep1/c01/tracked_px_q16").values, g.at("ep1/c07/tracked_px_q16").values);
   // Episode 4 clicked outside the image: the positions in use are clamped to the border.
   for (int64_t v : g.at("ep4/c00/tracked_px_q16").values) EXPECT_GE(v, 0);
   bool extreme = false;
