@@ -40,6 +40,18 @@ void add_tracker_options(CLI::App& app, data::TrackerParams& p) {
   app.add_option("--min-step-ncc", p.min_step_ncc, "appearance check: min NCC to the previous frame's patch, 0 = off")
       ->capture_default_str();
   app.add_option("--anchor-jump", p.anchor_jump, "frame-0 drift correction limit [px], 0 = off")->capture_default_str();
+  app.add_option("--drift-radius", p.drift_radius, "drift check: frame-0 template search radius [px], 0 = off")
+      ->capture_default_str();
+  app.add_option("--max-drift", p.max_drift, "drift check: best template match this far away loses the track [px]")
+      ->capture_default_str();
+  app.add_option("--reacquire-ncc", p.reacquire_ncc, "re-acquisition after a loss: min NCC to the frame-0 template, 0 = off")
+      ->capture_default_str();
+  app.add_option("--reacquire-radius", p.reacquire_radius, "re-acquisition search radius around the last position [px]")
+      ->capture_default_str();
+  app.add_option("--reacquire-window", p.reacquire_window, "re-acquisition search template side [px], odd")
+      ->capture_default_str();
+  app.add_option("--reacquire-margin", p.reacquire_margin, "re-acquisition NCC margin over the best look-alike")
+      ->capture_default_str();
 }
 
 void run() {
@@ -72,7 +84,14 @@ void run() {
       {"color", args.tracker.color},
       {"anchor_jump_px", args.tracker.anchor_jump},
       {"min_template_ncc", args.tracker.min_template_ncc},
-      {"min_step_ncc", args.tracker.min_step_ncc}};
+      {"min_step_ncc", args.tracker.min_step_ncc},
+      {"drift_radius_px", args.tracker.drift_radius},
+      {"max_drift_px", args.tracker.max_drift},
+      {"reacquire_ncc", args.tracker.reacquire_ncc},
+      {"reacquire_radius_px", args.tracker.reacquire_radius},
+      {"reacquire_window", args.tracker.reacquire_window},
+      {"reacquire_margin", args.tracker.reacquire_margin},
+      {"reacquire_max_shift_px", args.tracker.reacquire_max_shift}};
   TrackReport report;
   int clicked = 0, skipped = 0;
   Progress progress("annotate", info.num_episodes);

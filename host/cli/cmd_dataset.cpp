@@ -125,7 +125,10 @@ void run_track_report() {
       j["tracker"] = {{"window", a.tracker.window},       {"levels", a.tracker.levels},
                       {"fb_threshold_px", a.tracker.fb_threshold}, {"min_eig", a.tracker.min_eig},
                       {"color", a.tracker.color},         {"click_noise_px", a.click.noise_px},
-                      {"min_template_ncc", a.tracker.min_template_ncc}, {"min_step_ncc", a.tracker.min_step_ncc}, {"anchor_jump_px", a.tracker.anchor_jump}};
+                      {"min_template_ncc", a.tracker.min_template_ncc}, {"min_step_ncc", a.tracker.min_step_ncc}, {"anchor_jump_px", a.tracker.anchor_jump},
+                      {"drift_radius_px", a.tracker.drift_radius}, {"max_drift_px", a.tracker.max_drift},
+                      {"reacquire_ncc", a.tracker.reacquire_ncc}, {"reacquire_radius_px", a.tracker.reacquire_radius},
+                      {"reacquire_window", a.tracker.reacquire_window}, {"reacquire_margin", a.tracker.reacquire_margin}};
     for (const TrackQuality& q : rows) j["per_task"].push_back(q.to_json());
     std::printf("%s\n", j.dump(2).c_str());
   } else {
@@ -233,6 +236,17 @@ Command dataset_command(
       rep->add_option("--min-step-ncc", r.tracker.min_step_ncc, "with --retrack: frame-to-frame NCC check, 0 = off")
           ->capture_default_str();
       rep->add_option("--anchor-jump", r.tracker.anchor_jump, "with --retrack: frame-0 drift correction limit [px], 0 = off")
+          ->capture_default_str();
+      rep->add_option("--drift-radius", r.tracker.drift_radius, "with --retrack: drift check search radius [px], 0 = off")
+          ->capture_default_str();
+      rep->add_option("--max-drift", r.tracker.max_drift, "with --retrack: drift check limit [px]")->capture_default_str();
+      rep->add_option("--reacquire-ncc", r.tracker.reacquire_ncc, "with --retrack: re-acquisition min NCC, 0 = off")
+          ->capture_default_str();
+      rep->add_option("--reacquire-radius", r.tracker.reacquire_radius, "with --retrack: re-acquisition search radius [px]")
+          ->capture_default_str();
+      rep->add_option("--reacquire-window", r.tracker.reacquire_window, "with --retrack: re-acquisition template side [px]")
+          ->capture_default_str();
+      rep->add_option("--reacquire-margin", r.tracker.reacquire_margin, "with --retrack: re-acquisition NCC margin")
           ->capture_default_str();
       rep->add_option("--max-median", r.max_median, "acceptance: median error [px]")->capture_default_str();
       rep->add_option("--max-p95", r.max_p95, "acceptance: 95th percentile error [px]")->capture_default_str();

@@ -52,7 +52,7 @@ void validate_episode(const Episode& ep) {
       require(ck.status.size() == static_cast<size_t>(T) * K,
               cam + " keypoint status has " + std::to_string(ck.status.size()) + " entries, expected T*K");
       for (uint8_t s : ck.status)
-        require(s <= uint8_t(KeypointStatus::kLost), cam + " keypoint status " + std::to_string(s) + " is unknown");
+        require(s <= uint8_t(KeypointStatus::kReacquired), cam + " keypoint status " + std::to_string(s) + " is unknown");
     }
   }
 }

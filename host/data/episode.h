@@ -30,7 +30,8 @@ enum class KeypointStatus : uint8_t {
   kClicked = 1,    // set by a click (oracle or interactive) on the first frame
   kTracked = 2,    // propagated by the LK tracker, forward-backward check passed
   kStatic = 3,     // static keypoint held at its first-frame position
-  kLost = 4,       // tracker lost it (forward-backward, eigenvalue or image-border check)
+  kLost = 4,       // tracker lost it (forward-backward, eigenvalue, border or NCC check), until re-acquired
+  kReacquired = 5, // tracked again after a loss: found by the frame-0 template search, then propagated
 };
 
 // Per camera keypoint channels.
@@ -42,7 +43,7 @@ struct CameraKeypoints {
   bool valid(int t, int k, int K) const {
     uint8_t s = status[static_cast<size_t>(t) * K + k];
     return s == uint8_t(KeypointStatus::kClicked) || s == uint8_t(KeypointStatus::kTracked) ||
-           s == uint8_t(KeypointStatus::kStatic);
+           s == uint8_t(KeypointStatus::kStatic) || s == uint8_t(KeypointStatus::kReacquired);
   }
 };
 

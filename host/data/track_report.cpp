@@ -24,6 +24,12 @@ nlohmann::json TrackQuality::to_json() const {
           {"frames", frames},
           {"tracked_frames", tracked_frames},
           {"lost_frames", lost_frames},
+          {"lost_fraction", lost_fraction()},
+          {"reacquired_frames", reacquired_frames},
+          {"reacquisitions", reacquisitions},
+          {"reacquired_median_px", reacquired_median_px},
+          {"reacquired_p95_px", reacquired_p95_px},
+          {"reacquired_max_px", reacquired_max_px},
           {"median_px", median_px},
           {"p95_px", p95_px},
           {"mean_px", mean_px},
@@ -51,21 +57,29 @@ void TrackReport::add(const Episode& ep) {
       const Eigen::Vector2d click(ck.annotated(0, 2 * k), ck.annotated(0, 2 * k + 1));
       const Eigen::Vector2d truth0(ck.truth(0, 2 * k), ck.truth(0, 2 * k + 1));
       bool lost = false;
+      uint8_t before = ck.status[k];
       for (int t = 1; t < T; ++t) {
         const uint8_t st = ck.status[static_cast<size_t>(t) * K + k];
+        const bool reacquired = st == uint8_t(KeypointStatus::kReacquired);
+        if (reacquired && before == uint8_t(KeypointStatus::kLost)) s.q.reacquisitions++;
+        before = st;
         s.q.frames++;
         if (st == uint8_t(KeypointStatus::kLost)) {
           s.q.lost_frames++;
           lost = true;
           continue;
         }
-        if (st != uint8_t(KeypointStatus::kTracked)) continue;
+        if (st != uint8_t(KeypointStatus::kTracked) && !reacquired) continue;
         const Eigen::Vector2d p(ck.annotated(t, 2 * k), ck.annotated(t, 2 * k + 1));
         const Eigen::Vector2d truth(ck.truth(t, 2 * k), ck.truth(t, 2 * k + 1));
         if (!truth.allFinite()) continue;
         s.q.tracked_frames++;
         s.err.push_back((p - truth).norm());
         s.drift.push_back(((p - click) - (truth - truth0)).norm());
+        if (reacquired) {
+          s.q.reacquired_frames++;
+          s.reacquired_err.push_back(s.err.back());
+        }
       }
       if (lost) s.q.lost_tracks++;
     }
@@ -82,6 +96,11 @@ TrackQuality TrackReport::summarize(const Samples& s) {
     q.drift_median_px = percentile(s.drift, 50);
     q.drift_p95_px = percentile(s.drift, 95);
   }
+  if (!s.reacquired_err.empty()) {
+    q.reacquired_median_px = percentile(s.reacquired_err, 50);
+    q.reacquired_p95_px = percentile(s.reacquired_err, 95);
+    q.reacquired_max_px = *std::max_element(s.reacquired_err.begin(), s.reacquired_err.end());
+  }
   return q;
 }
 
@@ -97,6 +116,9 @@ TrackQuality TrackReport::overall() const {
   for (const auto& [task, s] : by_task_) {
     all.err.insert(all.err.end(), s.err.begin(), s.err.end());
     all.drift.insert(all.drift.end(), s.drift.begin(), s.drift.end());
+    all.reacquired_err.insert(all.reacquired_err.end(), s.reacquired_err.begin(), s.reacquired_err.end());
+    all.q.reacquired_frames += s.q.reacquired_frames;
+    all.q.reacquisitions += s.q.reacquisitions;
     all.q.episodes += s.q.episodes;
     all.q.frames += s.q.frames;
     all.q.tracked_frames += s.q.tracked_frames;
@@ -109,16 +131,18 @@ TrackQuality TrackReport::overall() const {
 
 std::string format_track_table(const std::vector<TrackQuality>& rows, double max_median_px, double max_p95_px) {
   std::string out;
-  char line[256];
-  std::snprintf(line, sizeof line, "%-10s %4s %6s %6s %8s %7s %9s %8s %8s %10s %9s  %s\n", "task", "eps", "tracks", "lost",
-                "tracked", "lost_fr", "median_px", "p95_px", "max_px", "drift_med", "drift_p95", "check");
+  char line[320];
+  std::snprintf(line, sizeof line, "%-10s %4s %6s %6s %8s %7s %6s %7s %7s %9s %8s %8s %10s %9s %8s  %s\n", "task", "eps",
+                "tracks", "lost", "tracked", "lost_fr", "lost%", "reacq", "reac_fr", "median_px", "p95_px", "max_px",
+                "drift_med", "drift_p95", "reac_p95", "check");
   out += line;
   for (const TrackQuality& q : rows) {
     const char* verdict = q.tracked_frames == 0 ? "n/a" : q.meets(max_median_px, max_p95_px) ? "PASS" : "FAIL";
-    std::snprintf(line, sizeof line, "%-10s %4d %6d %6d %8lld %7lld %9.3f %8.3f %8.3f %10.3f %9.3f  %s\n",
+    std::snprintf(line, sizeof line, "%-10s %4d %6d %6d %8lld %7lld %6.1f %7d %7lld %9.3f %8.3f %8.3f %10.3f %9.3f %8.3f  %s\n",
                   q.task.c_str(), q.episodes, q.tracks, q.lost_tracks, static_cast<long long>(q.tracked_frames),
-                  static_cast<long long>(q.lost_frames), q.median_px, q.p95_px, q.max_px, q.drift_median_px,
-                  q.drift_p95_px, verdict);
+                  static_cast<long long>(q.lost_frames), 100.0 * q.lost_fraction(), q.reacquisitions,
+                  static_cast<long long>(q.reacquired_frames), q.median_px, q.p95_px, q.max_px, q.drift_median_px,
+                  q.drift_p95_px, q.reacquired_p95_px, verdict);
     out += line;
   }
   return out;

@@ -1,3 +1,11 @@
+
+
+
+
+
+
+
+
 // LK keypoint tracker on synthetic sequences with known sub-pixel truth: accuracy, static
 // keypoints, loss when the blob leaves the image or is occluded, and the forward-backward check.
 #include <gtest/gtest.h>
@@ -18,6 +26,7 @@ constexpr uint8_t kLost = uint8_t(KeypointStatus::kLost);
 constexpr uint8_t kStatic = uint8_t(KeypointStatus::kStatic);
 constexpr uint8_t kClicked = uint8_t(KeypointStatus::kClicked);
 constexpr uint8_t kMissing = uint8_t(KeypointStatus::kMissing);
+constexpr uint8_t kReacquired = uint8_t(KeypointStatus::kReacquired);
 
 FirstFrameClicks truth_clicks(const Episode& ep) {
   const RowMatrixXd& tr = ep.camera_keypoints[0].truth;
@@ -165,9 +174,10 @@ TEST(Tracker, TemplateNccFlagsAChangedAppearance) {
   Episode ep = synth::make_synthetic_episode(o);
   TrackerParams off;
   off.min_template_ncc = 0;
+  off.drift_radius = 0;  // the drift check (frame-0 template too) would also catch the turn
   annotate_camera(ep, 0, truth_clicks(ep), off);
   for (int t = 1; t < o.steps; ++t) EXPECT_EQ(status(ep, t, 0), kTracked) << "without the check, t=" << t;
-  TrackerParams on;
+  TrackerParams on = off;
   on.min_template_ncc = 0.5;
   annotate_camera(ep, 0, truth_clicks(ep), on);
   int first_lost = -1;
@@ -187,6 +197,7 @@ TEST(Tracker, StepNccToleratesGradualChangeButNotAJump) {
   Episode ep = synth::make_synthetic_episode(o);
   TrackerParams step_only;
   step_only.min_template_ncc = 0;
+  step_only.drift_radius = 0;
   step_only.min_step_ncc = 0.7;
   annotate_camera(ep, 0, truth_clicks(ep), step_only);
   for (int t = 1; t < o.steps; ++t) EXPECT_EQ(status(ep, t, 0), kTracked) << "gradual change, t=" << t;
@@ -199,6 +210,8 @@ TEST(Tracker, StepNccToleratesGradualChangeButNotAJump) {
   lax.fb_threshold = 1e9;
   lax.min_eig = 0;
   lax.min_template_ncc = 0;
+  lax.drift_radius = 0;
+  lax.reacquire_ncc = 0;
   annotate_camera(jump, 0, truth_clicks(jump), lax);
   EXPECT_EQ(status(jump, 1, 0), kTracked) << "without the step check LK keeps the point";
   lax.min_step_ncc = 0.7;
@@ -224,6 +237,147 @@ TEST(Tracker, AnchorCorrectionDoesNotHurtARigidTrack) {
   EXPECT_LT(anchored.overall().median_px, 0.25);
 }
 
+namespace {
+// The blob slides under a flat slab for frames [from, until) and is visible again afterwards
+// (the slab is gone): spliced from the same sequence with and without the slab.
+Episode occluded_for_a_while(synth::SyntheticOptions o, int from, int until) {
+  const Episode visible = synth::make_synthetic_episode(o);
+  o.occlude_from = from;
+  Episode ep = synth::make_synthetic_episode(o);
+  const size_t frame_bytes = static_cast<size_t>(o.width) * o.height * 3;
+  std::copy(visible.rgb[0].begin() + static_cast<std::ptrdiff_t>(until * frame_bytes), visible.rgb[0].end(),
+            ep.rgb[0].begin() + static_cast<std::ptrdiff_t>(until * frame_bytes));
+  return ep;
+}
+
+// Re-acquisition on with a 12 px search radius, whatever the defaults.
+TrackerParams with_reacquisition() {
+  TrackerParams p;
+  p.reacquire_ncc = 0.8;
+  p.reacquire_radius = 12;
+  return p;
+}
+
+TrackerParams without_reacquisition() {
+  TrackerParams p;
+  p.reacquire_ncc = 0;
+  return p;
+}
+
+int first_with_status(const Episode& ep, uint8_t st, int from = 1) {
+  for (int t = from; t < ep.num_steps(); ++t)
+    if (status(ep, t, 0) == st) return t;
+  return -1;
+}
+
+synth::SyntheticOptions slab_over_the_blob() {
+  synth::SyntheticOptions o;
+  o.steps = 40;
+  // ~1.8 px of motion during the five covered frames.
+  o.path = [](int t) { return Eigen::Vector2d(50.4 + 0.36 * t, 48.7 + 0.05 * t); };
+  o.occ_x0 = 35;
+  o.occ_x1 = 85;
+  o.occ_y0 = 30;
+  o.occ_y1 = 70;
+  return o;
+}
+}  // namespace
+
+TEST(Tracker, ReacquiresTheBlobWhereItReappears) {
+  // The blob's texture repeats every ~6.4 px: a search that trusts the first good match (or LK
+  // from the template started at the last position) can lock one period off.
+  const synth::SyntheticOptions o = slab_over_the_blob();
+  const Episode base = occluded_for_a_while(o, 15, 20);
+  Episode off = base;
+  annotate_camera(off, 0, truth_clicks(off), without_reacquisition());
+  for (int t = 15; t < o.steps; ++t) EXPECT_EQ(status(off, t, 0), kLost) << "re-acquisition off, t=" << t;
+  Episode ep = base;
+  annotate_camera(ep, 0, truth_clicks(ep), with_reacquisition());
+  for (int t = 1; t < 15; ++t) EXPECT_EQ(status(ep, t, 0), kTracked) << t;
+  for (int t = 15; t < 20; ++t) EXPECT_EQ(status(ep, t, 0), kLost) << "covered, t=" << t;
+  EXPECT_EQ(first_with_status(ep, kReacquired), 20) << "re-acquired as soon as it reappears";
+  for (int t = 20; t < o.steps; ++t) {
+    EXPECT_EQ(status(ep, t, 0), kReacquired) << t;
+    EXPECT_LT(error_at(ep, t, 0), 0.3) << "re-acquired track off the truth, t=" << t;
+  }
+  TrackReport rep;
+  rep.add(ep);
+  const TrackQuality q = rep.overall();
+  EXPECT_EQ(q.lost_frames, 5);
+  EXPECT_EQ(q.reacquired_frames, o.steps - 20);
+  EXPECT_EQ(q.reacquisitions, 1);
+  EXPECT_EQ(q.tracked_frames, o.steps - 1 - 5);  // tracked + re-acquired
+}
+
+TEST(Tracker, ReacquisitionRejectsALookAlike) {
+  // A twin of the blob (its disc copied 21 px to the left) appears while the blob is covered:
+  // two equal matches within the search radius, so the keypoint stays lost rather than risk
+  // the wrong one.
+  const synth::SyntheticOptions o = slab_over_the_blob();
+  TrackerParams wide = with_reacquisition();
+  wide.reacquire_radius = 24;  // the twin (~18 px from the last position) is inside the search
+  Episode ep = occluded_for_a_while(o, 15, 20);
+  const int W = o.width;
+  const size_t frame_bytes = static_cast<size_t>(W) * o.height * 3;
+  for (int t = 20; t < o.steps; ++t) {
+    uint8_t* img = ep.rgb[0].data() + t * frame_bytes;
+    const std::vector<uint8_t> pristine(img, img + frame_bytes);
+    const Eigen::Vector2d c = o.path(t);
+    for (int y = 0; y < o.height; ++y)
+      for (int x = 0; x + 21 < W; ++x)
+        if (std::hypot(x + 21 - c.x(), y - c.y()) <= o.radius + 1.5)
+          for (int ch = 0; ch < 3; ++ch)
+            img[(static_cast<size_t>(y) * W + x) * 3 + ch] = pristine[(static_cast<size_t>(y) * W + x + 21) * 3 + ch];
+  }
+  annotate_camera(ep, 0, truth_clicks(ep), wide);
+  ASSERT_EQ(status(ep, 15, 0), kLost);
+  for (int t = 15; t < o.steps; ++t) EXPECT_EQ(status(ep, t, 0), kLost) << "ambiguous, t=" << t;
+  // The margin is what rejects it: without it one of the twins is taken.
+  TrackerParams no_margin = wide;
+  no_margin.reacquire_margin = 0;
+  annotate_camera(ep, 0, truth_clicks(ep), no_margin);
+  EXPECT_GT(first_with_status(ep, kReacquired), 0);
+  // Without the twin the same blob is re-acquired, at the right place.
+  Episode clean = occluded_for_a_while(o, 15, 20);
+  annotate_camera(clean, 0, truth_clicks(clean), wide);
+  EXPECT_EQ(first_with_status(clean, kReacquired), 20);
+  EXPECT_LT(error_at(clean, 20, 0), 0.3);
+}
+
+TEST(Tracker, ReacquisitionOnlyNearTheLastPosition) {
+  // While covered, the blob jumps 25 px (beyond the 12 px search radius): it stays lost; with
+  // a larger radius it is found again.
+  synth::SyntheticOptions o = slab_over_the_blob();
+  o.path = [](int t) { return Eigen::Vector2d(t < 17 ? 50.4 + 0.3 * t : 75.4 + 0.3 * t, 48.7); };
+  o.occ_x1 = 100;
+  Episode ep = occluded_for_a_while(o, 15, 20);
+  annotate_camera(ep, 0, truth_clicks(ep), with_reacquisition());
+  for (int t = 15; t < o.steps; ++t) EXPECT_EQ(status(ep, t, 0), kLost) << t;
+  TrackerParams wide = with_reacquisition();
+  wide.reacquire_radius = 32;
+  annotate_camera(ep, 0, truth_clicks(ep), wide);
+  const int back = first_with_status(ep, kReacquired);
+  EXPECT_EQ(back, 20);
+  for (int t = std::max(back, 1); t < o.steps; ++t) EXPECT_LT(error_at(ep, t, 0), 0.3) << t;
+}
+
+TEST(Tracker, ReacquisitionDoesNotLockOntoTheOccluderOrBackground) {
+  // Covered for good (LostWhenOccluded), and the blob leaving the image: nothing to find.
+  synth::SyntheticOptions o = slab_over_the_blob();
+  o.occlude_from = 15;
+  Episode covered = synth::make_synthetic_episode(o);
+  annotate_camera(covered, 0, truth_clicks(covered), with_reacquisition());
+  for (int t = 15; t < o.steps; ++t) EXPECT_EQ(status(covered, t, 0), kLost) << t;
+  synth::SyntheticOptions gone;
+  gone.steps = 40;
+  gone.path = [](int t) { return Eigen::Vector2d(70.3 + 3.0 * t, 50.2); };
+  Episode left = synth::make_synthetic_episode(gone);
+  annotate_camera(left, 0, truth_clicks(left), with_reacquisition());
+  const int lost_at = first_with_status(left, kLost);
+  ASSERT_GT(lost_at, 0);
+  for (int t = lost_at; t < gone.steps; ++t) EXPECT_EQ(status(left, t, 0), kLost) << t;
+}
+
 TEST(Tracker, RejectsBadParametersAndClicks) {
   synth::SyntheticOptions o;
   o.steps = 3;
@@ -236,6 +390,12 @@ TEST(Tracker, RejectsBadParametersAndClicks) {
   EXPECT_THROW(annotate_camera(ep, 0, truth_clicks(ep), p), dpga::Error);
   p = TrackerParams{};
   p.min_step_ncc = 1.5;
+  EXPECT_THROW(annotate_camera(ep, 0, truth_clicks(ep), p), dpga::Error);
+  p = TrackerParams{};
+  p.reacquire_ncc = 1.2;
+  EXPECT_THROW(annotate_camera(ep, 0, truth_clicks(ep), p), dpga::Error);
+  p = TrackerParams{};
+  p.reacquire_radius = 0.5;
   EXPECT_THROW(annotate_camera(ep, 0, truth_clicks(ep), p), dpga::Error);
   FirstFrameClicks outside = {Eigen::Vector2d(130.0, 5.0), std::nullopt};
   EXPECT_THROW(annotate_camera(ep, 0, outside, TrackerParams{}), dpga::Error);
@@ -287,4 +447,37 @@ TEST(TrackReport, CountsAndErrorsOfAHandMadeTrack) {
   EXPECT_TRUE(q.meets(1.5, 3.0));
   EXPECT_FALSE(q.meets(1.0, 3.0));
   EXPECT_EQ(rep.overall().tracked_frames, 6);
+}
+
+TEST(TrackReport, ReacquiredFramesAreCountedAndInTheErrorSample) {
+  synth::SyntheticOptions o;
+  o.steps = 8;
+  Episode ep = synth::make_synthetic_episode(o);
+  CameraKeypoints& ck = ep.camera_keypoints[0];
+  ck.annotated = ck.truth;
+  ck.status.assign(16, kStatic);
+  // Two losses, each followed by a re-acquisition; errors 0.1 (tracked), 1, 2, 3 (re-acquired).
+  const uint8_t st[8] = {kClicked, kTracked, kLost, kReacquired, kReacquired, kLost, kLost, kReacquired};
+  const double dx[8] = {0, 0.1, 9, 1, 2, 9, 9, 3};
+  for (int t = 0; t < 8; ++t) {
+    ck.status[2 * t] = st[t];
+    ck.annotated(t, 0) += dx[t];
+  }
+  ck.status[1] = kClicked;
+  TrackReport rep;
+  rep.add(ep);
+  const TrackQuality q = rep.overall();
+  EXPECT_EQ(q.frames, 7);
+  EXPECT_EQ(q.lost_frames, 3);
+  EXPECT_NEAR(q.lost_fraction(), 3.0 / 7.0, 1e-12);
+  EXPECT_EQ(q.tracked_frames, 4);
+  EXPECT_EQ(q.reacquired_frames, 3);
+  EXPECT_EQ(q.reacquisitions, 2);
+  EXPECT_EQ(q.lost_tracks, 1);
+  EXPECT_NEAR(q.max_px, 3.0, 1e-9);
+  EXPECT_NEAR(q.median_px, 1.5, 1e-9);
+  EXPECT_NEAR(q.reacquired_median_px, 2.0, 1e-9);
+  EXPECT_NEAR(q.reacquired_max_px, 3.0, 1e-9);
+  EXPECT_TRUE(ck.valid(3, 0, 2)) << "a re-acquired label is used for training";
+  EXPECT_FALSE(ck.valid(2, 0, 2));
 }

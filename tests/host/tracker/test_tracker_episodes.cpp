@@ -2,7 +2,8 @@
 // each keypoint's projected truth in the first frame, both trackers follow it through every
 // frame of camera 0; medians over all tracked (keypoint, frame) pairs must satisfy the same
 // bounds as on the synthetic sequences: disagreement <= 0.25 px and error vs the projected
-// truth no more than 0.2 px worse than OpenCV's.
+// truth no more than 0.2 px worse than OpenCV's. Also the host labeller's drift check and
+// re-acquisition on a recorded particle demo.
 // Episodes: the dataset at $DPGA_TRACKER_DATASET when set (any `dpga record` file), else one
 // expert demonstration per task (ring, cable, particle; demo split, seed 0) recorded here with
 // the simulator, so the comparison always runs on real recordings, in CI too.
@@ -19,7 +20,10 @@
 #include <opencv2/imgproc.hpp>
 #include <opencv2/video/tracking.hpp>
 
+#include "data/annotate.h"
 #include "data/dataset.h"
+#include "data/track_report.h"
+#include "data/tracker.h"
 #include "dpga/dpga.h"
 #include "sim/record.h"
 
@@ -106,4 +110,42 @@ TEST(TrackerEpisodes, AgreesWithOpenCVOnRecordedEpisodes) {
               lost_by_status[2], lost_by_status[3]);
   EXPECT_LE(median(dis), 0.25);
   EXPECT_LE(median(err_fx), median(err_cv) + 0.2);
+}
+
+// The host labelling tracker (data/tracker.h) on one recorded particle demo: the scoop tip is
+// covered by particles while it is loaded, and frame-to-frame LK slides with them before the
+// template check fires. The drift check must stop that, and re-acquisition must bring back
+// frames without making the labels worse (docs/tracker.md).
+TEST(TrackerEpisodes, LabellerDriftCheckAndReacquisitionOnAParticleDemo) {
+  dpga::sim::EpisodeRequest req;
+  req.task = "particle";
+  dpga::data::Episode ep = dpga::sim::record_expert_episode(req);
+  dpga::data::fill_projected_truth(ep);
+  const dpga::data::FirstFrameClicks clicks = dpga::data::oracle_clicks(ep, 0, {});
+  auto quality = [&](const dpga::data::TrackerParams& p) {
+    dpga::data::Episode e = ep;
+    dpga::data::annotate_camera(e, 0, clicks, p);
+    dpga::data::TrackReport rep;
+    rep.add(e);
+    return rep.overall();
+  };
+  dpga::data::TrackerParams plain;  // session-1 defaults: no drift check, no re-acquisition
+  plain.drift_radius = 0;
+  plain.reacquire_ncc = 0;
+  dpga::data::TrackerParams drift_only = plain;
+  drift_only.drift_radius = dpga::data::TrackerParams{}.drift_radius;
+  const dpga::data::TrackQuality q_plain = quality(plain), q_drift = quality(drift_only),
+                                 q_full = quality(dpga::data::TrackerParams{});
+  for (const auto* q : {&q_plain, &q_drift, &q_full})
+    std::printf("particle demo: median %.2f p95 %.2f max %.2f px, %lld tracked (%lld re-acquired), %lld lost\n",
+                q->median_px, q->p95_px, q->max_px, static_cast<long long>(q->tracked_frames),
+                static_cast<long long>(q->reacquired_frames), static_cast<long long>(q->lost_frames));
+  // Measured when written (expert particle demo, seed 0): plain max 5.0 px; drift check max
+  // 2.2 px; with re-acquisition 63 -> 33 lost frames at max 2.7 px.
+  EXPECT_GT(q_plain.max_px, 3.0) << "this demo no longer shows the drift the check is for";
+  EXPECT_LE(q_drift.max_px, 3.0) << "the drift check let a sliding track through";
+  EXPECT_LT(q_full.lost_frames, q_drift.lost_frames) << "re-acquisition brought nothing back";
+  EXPECT_GT(q_full.reacquired_frames, 0);
+  EXPECT_LE(q_full.p95_px, 3.0);
+  EXPECT_LE(q_full.max_px, 3.0) << "a re-acquired label is off the keypoint";
 }
