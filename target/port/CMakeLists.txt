@@ -35,5 +35,11 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/example_firmware.cpp)
   set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/example_firmware.cpp PROPERTIES OBJECT_DEPENDS ${DPGA_FIRMWARE_MODEL})
 endif()
 # Benchmark: on Cortex-M run with -icount shift=0 so ticks count instructions (docs/target.md).
+# It times the shipped m7 (the bundled model of the example firmware unless DPGA_BENCH_MODEL is set).
 dpga_target_executable(dpga_bench_firmware SOURCES bench_firmware.cpp)
 target_include_directories(dpga_bench_firmware PRIVATE ${DPGA_ROOT}/tests/target)
+if(NOT DPGA_BENCH_MODEL)
+  set(DPGA_BENCH_MODEL ${DPGA_ROOT}/models/m7_ring.dpga)
+endif()
+target_compile_definitions(dpga_bench_firmware PRIVATE DPGA_BENCH_MODEL="${DPGA_BENCH_MODEL}")
+set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/bench_firmware.cpp PROPERTIES OBJECT_DEPENDS ${DPGA_BENCH_MODEL})

@@ -1,7 +1,8 @@
 // Speed figures on the board (or its emulator): ticks per tracker step (2 keypoints, 128 x 96,
-// default config, pyramid build included), per RGB -> gray conversion, per reference-kernel call
-// of m7-like shapes. On Cortex-M under `qemu-system-arm ... -icount shift=0` it first calibrates
-// instructions per tick with a loop of known length, then prints instruction counts.
+// default config, pyramid build included), per RGB -> gray conversion, per conv2d_s8 call of an
+// m7-like shape, per policy step of the shipped m7 (models/m7_ring.dpga) and its stages. On
+// Cortex-M under `qemu-system-arm ... -icount shift=0` it first calibrates instructions per tick
+// with a loop of known length, then prints instruction counts.
 // Test: target_bench_firmware (cortex-m builds) fails if a tracker step exceeds its budget.
 #include <stdint.h>
 
@@ -9,7 +10,16 @@
 #include "dpga_example_scene.h"
 #include "dpga_port.h"
 #include "../src/model_internal.h"  // the policy step's stages, timed one by one below
-#include "random_model.h"  // tests/target: random-weight blob of given sizes (until models/ has m7)
+
+#ifndef DPGA_BENCH_MODEL
+#error "DPGA_BENCH_MODEL (path of the .dpga to time) must be defined by the build"
+#endif
+// The shipped model, 16-byte aligned in .rodata (flash on the board), as in example_firmware.cpp:
+// trained weights and activation ranges decide which output-stage paths the kernels take, so the
+// count is that of the model a board runs.
+__asm__(".section .rodata\n.balign 16\n.global dpga_bench_model\ndpga_bench_model:\n.incbin \"" DPGA_BENCH_MODEL
+        "\"\n.global dpga_bench_model_end\ndpga_bench_model_end:\n.byte 0\n.balign 4\n.previous\n");
+extern "C" const uint8_t dpga_bench_model[], dpga_bench_model_end[];
 
 namespace {
 
@@ -21,8 +31,7 @@ int8_t g_act_in[32 * 24 * 16];
 int8_t g_act_out[32 * 24 * 32];
 int8_t g_weights[32 * 3 * 3 * 16];
 int32_t g_mult[32], g_shift[32];
-alignas(16) uint8_t g_blob[2000 * 1024];
-alignas(16) uint8_t g_arena[160 * 1024];
+alignas(16) uint8_t g_arena[256 * 1024];
 uint8_t g_policy_trackers[64 * 1024];
 
 void print(const char* s) {
@@ -121,21 +130,23 @@ int main() {
   dpga::kernels::conv2d_s8(g_act_in, 0, d, g_weights, nullptr, rq, g_act_out);
   report("conv2d_s8 32x24x16->32 3x3 (3538944 MACs)", dpga_port_ticks() - t0, milli_ipt);
 
-  // One m7 policy step (encoder on the new frame + 8 DDIM steps over the U-Net), random weights
-  // of the m7 sizes: the count does not depend on the weight values.
-  const dpga::fmt::Dims m7 = dpga::test::m7_dims();
-  const uint32_t blob_bytes = dpga::test::build_random_blob(m7, 1, g_blob, sizeof g_blob);
+  // One m7 policy step (encoder on the new frame + 8 DDIM steps over the U-Net) of the shipped model.
+  const uint8_t* blob = dpga_bench_model;
+  const size_t blob_bytes = size_t(dpga_bench_model_end - dpga_bench_model);
   dpga::Model model;
   dpga::Policy policy;
-  if (blob_bytes == 0 || dpga::model_init(&model, g_blob, blob_bytes, g_arena, sizeof g_arena) != dpga::kOk ||
-      dpga::policy_init(&policy, &model, g_policy_trackers, sizeof g_policy_trackers) != dpga::kOk) {
+  if (dpga::model_arena_size(blob, blob_bytes) > sizeof g_arena ||
+      dpga::model_init(&model, blob, blob_bytes, g_arena, sizeof g_arena) != dpga::kOk ||
+      dpga::policy_tracker_buffer_size(&model) > sizeof g_policy_trackers ||
+      dpga::policy_init(&policy, &model, g_policy_trackers, sizeof g_policy_trackers) != dpga::kOk ||
+      model.dims.image_width != kWidth || model.dims.image_height != kHeight || model.dims.state_dim != 7) {
     print("FAIL: m7 model init\n");
     return 1;
   }
   print("m7 blob bytes ");
   print_u64(blob_bytes);
   print(", arena bytes ");
-  print_u64(dpga::fmt::arena_bytes(m7));
+  print_u64(dpga::model_arena_size(blob, blob_bytes));
   print("\n");
   int32_t state[7] = {0, 1 << 14, -(1 << 14), 1 << 15, 0, -(1 << 15), 1 << 16};
   int32_t actions[16 * 7];
