@@ -425,6 +425,34 @@ void test_add_paths() {
   DPGA_CHECK_EQ(mismatches, 0);
 }
 
+// add_s8's table built by stepping the shifted input (zero points within +-255, left shift <= 22)
+// at its edges: |v - zp| = 383 with left 22 (largest unsaturated value), left 23 and a zero point of
+// 256 (the saturating form), a zero left shift, a plain (shift 0) and a non-plain (shift 1) input stage.
+void test_add_table_edges() {
+  static int8_t a[600], b[600], out[600];
+  fill_s8(a, sizeof a, 78);
+  fill_s8(b, sizeof b, 79);
+  a[0] = -128; a[1] = 127; b[0] = 127; b[1] = -128;
+  const AddParams params[] = {{255, 1518500250, -9, -255, 1200000000, -10, 22, 1431655765, -19, 5, -128, 127},
+                              {255, 1518500250, -9, -255, 1200000000, -10, 23, 1431655765, -19, 5, -128, 127},
+                              {256, 1518500250, -9, -7, 1200000000, -10, 22, 1431655765, -19, 5, -128, 127},
+                              {-255, 2147483647, 0, 255, 1073741824, -1, 0, 1900000000, -2, -3, -128, 127},
+                              {3, 1518500250, 1, -7, 1073741824, -12, 20, 1431655765, -19, 5, -60, 127}};
+  int32_t mismatches = 0;
+  for (const AddParams& p : params) {
+    add_s8(a, b, 600, p, out);
+    for (int32_t i = 0; i < 600; ++i) {
+      const int32_t x1 = fx::requantize(fx::saturating_left_shift(a[i] - p.zero_point1, p.left_shift), p.multiplier1, p.shift1);
+      const int32_t x2 = fx::requantize(fx::saturating_left_shift(b[i] - p.zero_point2, p.left_shift), p.multiplier2, p.shift2);
+      const int32_t sum = fx::saturate_to_int32(int64_t{x1} + x2);
+      int32_t v = fx::saturate_to_int32(int64_t{fx::requantize(sum, p.out_multiplier, p.out_shift)} + p.out_zero_point);
+      v = v < p.act_min ? p.act_min : (v > p.act_max ? p.act_max : v);
+      mismatches += out[i] != v;
+    }
+  }
+  DPGA_CHECK_EQ(mismatches, 0);
+}
+
 // Max pooling with 8 channels (the Arm path's bytewise SSUB8/SEL max), values at both ends of
 // the int8 range, k3 s2 p1 and k2 s1 p0.
 void test_maxpool_words() {
@@ -711,6 +739,7 @@ int main(int argc, char** argv) {
   test_linear_matmul();
   test_elementwise();
   test_add_paths();
+  test_add_table_edges();
   test_pool_lut_softmax();
   test_maxpool_words();
   test_norms();

@@ -21,9 +21,21 @@ void add_s8(const int8_t* in1, const int8_t* in2, int32_t count, const AddParams
   constexpr int32_t kTableMinCount = 512;
   if (count >= kTableMinCount) {
     int32_t table1[256], table2[256];
-    for (int32_t v = -128; v < 128; ++v) {
-      table1[v + 128] = detail::rescale(r1, detail::saturating_left_shift(v - zp1, left));
-      table2[v + 128] = detail::rescale(r2, detail::saturating_left_shift(v - zp2, left));
+    // |v - zp| <= 383 < 2^9 and left <= 22 keep (v - zp) << left below 2^31: no saturation, so the
+    // shifted inputs step by 2^left, and plain rescales need no left shift either.
+    const bool unsaturated = zp1 >= -255 && zp1 <= 255 && zp2 >= -255 && zp2 <= 255 && left >= 0 && left <= 22;
+    if (unsaturated && detail::rescale_is_plain(r1) && detail::rescale_is_plain(r2)) {
+      const uint32_t step = uint32_t{1} << left;
+      uint32_t x1 = static_cast<uint32_t>(-128 - zp1) << left, x2 = static_cast<uint32_t>(-128 - zp2) << left;
+      for (int32_t i = 0; i < 256; ++i, x1 += step, x2 += step) {
+        table1[i] = detail::rescale_plain(r1, static_cast<int32_t>(x1));
+        table2[i] = detail::rescale_plain(r2, static_cast<int32_t>(x2));
+      }
+    } else {
+      for (int32_t v = -128; v < 128; ++v) {
+        table1[v + 128] = detail::rescale(r1, detail::saturating_left_shift(v - zp1, left));
+        table2[v + 128] = detail::rescale(r2, detail::saturating_left_shift(v - zp2, left));
+      }
     }
     const int32_t* t1 = table1 + 128;
     const int32_t* t2 = table2 + 128;
