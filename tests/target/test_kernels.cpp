@@ -48,6 +48,35 @@ int32_t ref_out(int32_t acc, const Requant& rq, int32_t c) {
 
 int32_t g_m[64], g_s[64];
 
+// The group norm's split isqrt against fx::isqrt_u64: squares k^2 - 1, k^2, k^2 + 1 around the
+// word boundaries (k = 2^16, 2^31, 2^32 - 1), every bit length, and Philox values shifted to each length.
+void test_isqrt_split() {
+  int32_t mismatches = 0;
+  const uint64_t roots[] = {0, 1, 2, 3, 255, 256, 65535, 65536, 65537, (uint64_t{1} << 30) - 1, uint64_t{1} << 30,
+                            (uint64_t{1} << 31) - 1, uint64_t{1} << 31, (uint64_t{1} << 31) + 1, 0xFFFFFFFFull};
+  for (uint64_t k : roots) {
+    const uint64_t sq = k * k;
+    const uint64_t near[4] = {sq - 1, sq, sq + 1, sq + 2 * k};
+    for (uint64_t x : near) mismatches += detail::isqrt_u64_split(x) != fx::isqrt_u64(x);
+  }
+  mismatches += detail::isqrt_u64_split(~uint64_t{0}) != fx::isqrt_u64(~uint64_t{0});
+  for (int bits = 0; bits < 64; ++bits) {
+    const uint64_t p2 = uint64_t{1} << bits;
+    const uint64_t near[3] = {p2 - 1, p2, p2 + 1};
+    for (uint64_t x : near) mismatches += detail::isqrt_u64_split(x) != fx::isqrt_u64(x);
+  }
+  for (uint32_t i = 0; i < 4096; ++i) {
+    const Philox4x32 b = philox_block(91, i, 5);
+    const uint64_t raw = (uint64_t{b.v[0]} << 32) | b.v[1];
+    const uint64_t x = raw >> (i % 64);
+    mismatches += detail::isqrt_u64_split(x) != fx::isqrt_u64(x);
+    const uint64_t r = x >> 32;  // a root near a square: r^2 - 1 and r^2
+    mismatches += detail::isqrt_u64_split(r * r - 1) != fx::isqrt_u64(r * r - 1);
+    mismatches += detail::isqrt_u64_split(r * r) != fx::isqrt_u64(r * r);
+  }
+  DPGA_CHECK_EQ(mismatches, 0);
+}
+
 // The kernels' requantize / saturating_left_shift (32-bit restatement) against fx's on every
 // shift in [-40, 40] (the caps at +-31 included) crossed with edge accumulators and multipliers,
 // then on Philox triples (raw, narrowed accumulators, in-range multipliers).
@@ -730,6 +759,7 @@ constexpr uint32_t kKernelsHash = 0xb6c2f16du;  // x86-64
 
 int main(int argc, char** argv) {
   test_requantize_restated();
+  test_isqrt_split();
   test_conv2d();
   test_conv_pair_shapes();
   test_odd_shapes();

@@ -101,7 +101,7 @@ void group_norm(const int8_t* in, int32_t len, int32_t channels, const NormParam
     } else {
       while (q < 30 && (static_cast<uint64_t>(var_n2) << (2 * q + 2)) < (uint64_t{1} << 62)) ++q;
     }
-    const uint64_t r = fx::isqrt_u64(static_cast<uint64_t>(var_n2) << (2 * q));
+    const uint64_t r = detail::isqrt_u64_split(static_cast<uint64_t>(var_n2) << (2 * q));
     const uint64_t numerator = uint64_t{1} << (30 + q);
     const int64_t inv = static_cast<int64_t>((numerator + r / 2) / r);
     // Channel-outer order (same values): one rescale, gamma and beta per channel.

@@ -89,6 +89,34 @@ inline int32_t add_zero_point_sat8(int32_t v, int32_t zp) {
 #endif
 }
 
+// fx::isqrt_u64 (floor of the square root) by the two-bits-per-step method: the 16 steps over the
+// high word keep root < 2^16 and the remainder below 2^19, so they run in 32 bits; only the 16 over
+// the low word need the 64-bit remainder (< 2^34). test_kernels compares it with fx::isqrt_u64.
+inline uint32_t isqrt_u64_split(uint64_t x) {
+  const uint32_t high = static_cast<uint32_t>(x >> 32), low = static_cast<uint32_t>(x);
+  uint32_t root = 0, rem = 0;
+  for (int i = 30; i >= 0; i -= 2) {
+    rem = (rem << 2) | ((high >> i) & 3u);
+    const uint32_t trial = (root << 2) | 1u;
+    root <<= 1;
+    if (rem >= trial) {
+      rem -= trial;
+      root |= 1u;
+    }
+  }
+  uint64_t rem64 = rem;
+  for (int i = 30; i >= 0; i -= 2) {
+    rem64 = (rem64 << 2) | ((low >> i) & 3u);
+    const uint64_t trial = (static_cast<uint64_t>(root) << 2) | 1u;
+    root <<= 1;
+    if (rem64 >= trial) {
+      rem64 -= trial;
+      root |= 1u;
+    }
+  }
+  return root;
+}
+
 inline int32_t requantize(int32_t acc, int32_t multiplier, int32_t shift) {
   return rescale(make_rescale(multiplier, shift), acc);
 }
