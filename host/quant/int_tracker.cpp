@@ -12,7 +12,7 @@ namespace dpga::quant {
 namespace {
 
 constexpr int64_t kQ16One = int64_t{1} << 16;
-constexpr int64_t kPointClamp = int64_t{1} << 29;  // 8192 px: any input gets a defined status
+constexpr int64_t kPointClamp = int64_t{1} << 29;  // 8192 px: inputs and guesses, so any input is defined
 constexpr int64_t kDeltaClamp = int64_t{1} << 27;  // 2048 px: largest step magnitude
 constexpr int64_t kOscillation = 655;              // OpenCV's fixed 0.01 px oscillation test
 
@@ -230,6 +230,12 @@ IntTracker::Result IntTracker::track_point(const Pyramid& prev, const Pyramid& n
   const int top = levels() - 1;
   int64_t nx = 0, ny = 0;
   std::vector<int64_t> templ(area), tgx(area), tgy(area);
+  // §6: the guess is clamped to the input bound at the end of every level, however it ended, so
+  // a saturated step at the top cannot be doubled past int32 on the way down.
+  auto clamp_guess = [&] {
+    nx = std::clamp(nx, -kPointClamp, kPointClamp);
+    ny = std::clamp(ny, -kPointClamp, kPointClamp);
+  };
   for (int l = top; l >= 0; --l) {
     const Level& I = prev[l];
     const Level& J = next[l];
@@ -239,6 +245,7 @@ IntTracker::Result IntTracker::track_point(const Pyramid& prev, const Pyramid& n
     const int64_t ipx = plx >> 16, ipy = ply >> 16;
     if (outside(ipx, ipy, I)) {
       if (l == 0) res.status = kLostOutOfImage;
+      clamp_guess();
       continue;
     }
     // Template and gradient matrix G over the reference window.
@@ -265,6 +272,7 @@ IntTracker::Result IntTracker::track_point(const Pyramid& prev, const Pyramid& n
     const int64_t det_floor = 2 * sa >= 17 ? 1 : int64_t{1} << (17 - 2 * sa);
     if (twice_min_eig < int64_t{2} * config_.min_eig_q20 * area || det < det_floor) {
       if (l == 0) res.status = kLostLowTexture;
+      clamp_guess();
       continue;
     }
 
@@ -302,6 +310,7 @@ IntTracker::Result IntTracker::track_point(const Pyramid& prev, const Pyramid& n
     }
     nx = qx + half_window;
     ny = qy + half_window;
+    clamp_guess();
   }
 
   // Residual at the final level-0 position (OpenCV's err, re-checking the window bounds).
@@ -322,9 +331,7 @@ IntTracker::Result IntTracker::track_point(const Pyramid& prev, const Pyramid& n
       if (config_.max_error_q8 > 0 && res.error_q8 > config_.max_error_q8) res.status = kLostHighError;
     }
   }
-  // n fits int32 unless a saturated step at the top of a pyramid of 5+ levels is doubled past
-  // 2^31 (§6 does not bound it); the cast then wraps, which is what the target returns today.
-  res.x_q16 = static_cast<int32_t>(nx);
+  res.x_q16 = static_cast<int32_t>(nx);  // within +-2^29 by the clamp
   res.y_q16 = static_cast<int32_t>(ny);
   return res;
 }

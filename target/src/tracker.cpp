@@ -24,7 +24,7 @@ constexpr uint32_t kTrackerMagic = 0x4B4C5054u;  // "TPLK"
 constexpr int32_t kOne = 1 << 16;                // 1.0 in Q16
 constexpr int32_t kWeightOne = 1 << 14;          // bilinear weights, Q14 (OpenCV W_BITS)
 constexpr int32_t kOscillationQ16 = 655;         // OpenCV's fixed 0.01 px oscillation test
-constexpr int32_t kPointLimit = 1 << 29;         // input points clamped to +-8192 px
+constexpr int32_t kPointLimit = 1 << 29;         // input points and guesses clamped to +-8192 px
 constexpr int32_t kDeltaLimit = 1 << 27;         // one update is at most 2048 px
 
 inline int32_t reflect101(int32_t i, int32_t n) {
@@ -162,8 +162,10 @@ class PointTracker {
         nx = prev.x >> level;
         ny = prev.y >> level;
       } else {
-        nx *= 2;
-        ny *= 2;
+        // The guess is clamped after every level (here, for the level above, whichever way it
+        // ended), so doubling it cannot pass int32.
+        nx = 2 * clamp_point(nx);
+        ny = 2 * clamp_point(ny);
       }
       const int32_t ipx = px >> 16, ipy = py >> 16;  // floor
       if (ipx < -win || ipx >= lw || ipy < -win || ipy >= lh) {
@@ -225,6 +227,8 @@ class PointTracker {
       ny = wy + half_win;
       if (level == 0) level0_done = true;
     }
+    nx = clamp_point(nx);  // level 0's clamp: every result lies within +-2^29, as the inputs
+    ny = clamp_point(ny);
     res.next.x = nx;
     res.next.y = ny;
 

@@ -65,9 +65,13 @@ class TargetTracker {
   Tracker tracker_;
 };
 
+constexpr int32_t kGuessBound = 1 << 29;  // §6: inputs and every level's guess are clamped to +-8192 px
+
 struct Tally {
   int compared = 0, mismatched = 0;
   int by_status[4] = {0, 0, 0, 0};
+  int at_bound = 0;      // reference results with a coordinate exactly at +-2^29 (the clamp)
+  int beyond_bound = 0;  // reference results outside +-2^29: must never happen
 };
 
 // Runs both trackers through `frames`. `tracks` are followed from frame 0 on each tracker's own
@@ -89,6 +93,9 @@ void compare_sequence(const std::string& name, const IntTrackerConfig& cfg, cons
     for (size_t i = 0; i < r.size(); ++i) {
       ++tally->compared;
       if (r[i].status < 4) ++tally->by_status[r[i].status];
+      const int64_t ax = std::abs(int64_t{r[i].x_q16}), ay = std::abs(int64_t{r[i].y_q16});
+      if (ax > kGuessBound || ay > kGuessBound) ++tally->beyond_bound;
+      if (ax == kGuessBound || ay == kGuessBound) ++tally->at_bound;
       const bool same = r[i].x_q16 == g[i].x_q16 && r[i].y_q16 == g[i].y_q16 && r[i].status == g[i].status &&
                         r[i].error_q8 == g[i].error_q8;
       if (same) continue;
@@ -280,10 +287,12 @@ TEST(IntTracker, EqualsTheTargetOnSyntheticSequences) {
 
   // Near-degenerate windows (straight stripes and one slanted edge: G almost rank one) with
   // the texture checks off, so the solve's steps grow until they saturate at 2048 px; deep
-  // pyramids double such a step at every level below.
+  // pyramids double such a step at every level below. 320x224 w3 l7 (7 levels) is the case whose
+  // unclamped int64 guess reached y = -2 220 534 080, past int32: the clamp must catch it.
+  const int at_bound_before = tally.at_bound;
   for (const auto& [dw, dh, win, levels] :
        std::vector<std::tuple<int, int, int, int>>{{w, h, 3, 3}, {w, h, 5, 3}, {w, h, 21, 3}, {320, 224, 11, 7},
-                                                   {320, 224, 5, 7}}) {
+                                                   {320, 224, 5, 7}, {320, 224, 3, 7}}) {
     IntTrackerConfig cfg = int_tracker_default_config(dw, dh);
     cfg.window = win;
     cfg.max_level = levels;
@@ -293,6 +302,8 @@ TEST(IntTracker, EqualsTheTargetOnSyntheticSequences) {
                      degenerate_sequence(dw, dh, 6), point_grid(dw, dh, 9, 7, 14.0, 15),
                      point_grid(dw, dh, 12, 9, 40.0, 16), &tally);
   }
+  const int degenerate_at_bound = tally.at_bound - at_bound_before;
+  EXPECT_GT(degenerate_at_bound, 0) << "no degenerate track reached the +-2^29 guess clamp";
 
   // Extreme inputs: clamped to +-8192 px, far outside, exactly on the bounds of the window check.
   {
@@ -306,10 +317,11 @@ TEST(IntTracker, EqualsTheTargetOnSyntheticSequences) {
   }
 
   std::printf("synthetic: %d comparisons, %d differ; reference statuses ok %d, out of image %d, low texture %d, "
-              "high error %d\n",
+              "high error %d; %d results at the +-2^29 clamp (%d of them degenerate), %d beyond it\n",
               tally.compared, tally.mismatched, tally.by_status[0], tally.by_status[1], tally.by_status[2],
-              tally.by_status[3]);
+              tally.by_status[3], tally.at_bound, degenerate_at_bound, tally.beyond_bound);
   EXPECT_EQ(tally.mismatched, 0);
+  EXPECT_EQ(tally.beyond_bound, 0);
   // The sequences exercise every status (a test that never loses a track checks less).
   for (int s = 0; s < 4; ++s) EXPECT_GT(tally.by_status[s], 20) << "status " << s;
 }
