@@ -77,6 +77,34 @@ void test_isqrt_split() {
   DPGA_CHECK_EQ(mismatches, 0);
 }
 
+// The group norm's two-digit division against the 64-bit one: every divisor length (its clz
+// 0..31), high = 0 and high = divisor - 1 with low at 0, 2^31 and all ones, and Philox triples.
+void test_divide_u64_u32() {
+  int32_t mismatches = 0;
+  auto check = [&mismatches](uint32_t high, uint32_t low, uint32_t divisor) {
+    const uint64_t n = (uint64_t{high} << 32) | low;
+    mismatches += detail::divide_u64_u32(high, low, divisor) != static_cast<uint32_t>(n / divisor);
+  };
+  const uint32_t lows[3] = {0, 0x80000000u, 0xFFFFFFFFu};
+  for (int bits = 1; bits <= 32; ++bits) {
+    const uint32_t top = uint32_t{1} << (bits - 1);
+    const uint32_t divisors[3] = {top, top | (top - 1), top + 1 > top ? top + 1 : top};
+    for (uint32_t d : divisors)
+      for (uint32_t low : lows) {
+        check(0, low, d);
+        check(d - 1, low, d);
+        check((d - 1) / 2, low, d);
+      }
+  }
+  for (uint32_t i = 0; i < 4096; ++i) {
+    const Philox4x32 b = philox_block(92, i, 6);
+    const uint32_t divisor = (b.v[0] >> (i % 32)) | 1u;
+    check(b.v[1] % divisor, b.v[2], divisor);
+    check(divisor - 1, b.v[2], divisor);
+  }
+  DPGA_CHECK_EQ(mismatches, 0);
+}
+
 // The kernels' requantize / saturating_left_shift (32-bit restatement) against fx's on every
 // shift in [-40, 40] (the caps at +-31 included) crossed with edge accumulators and multipliers,
 // then on Philox triples (raw, narrowed accumulators, in-range multipliers).
@@ -760,6 +788,7 @@ constexpr uint32_t kKernelsHash = 0xb6c2f16du;  // x86-64
 int main(int argc, char** argv) {
   test_requantize_restated();
   test_isqrt_split();
+  test_divide_u64_u32();
   test_conv2d();
   test_conv_pair_shapes();
   test_odd_shapes();

@@ -103,7 +103,12 @@ void group_norm(const int8_t* in, int32_t len, int32_t channels, const NormParam
     }
     const uint64_t r = detail::isqrt_u64_split(static_cast<uint64_t>(var_n2) << (2 * q));
     const uint64_t numerator = uint64_t{1} << (30 + q);
-    const int64_t inv = static_cast<int64_t>((numerator + r / 2) / r);
+    const uint64_t rounded = numerator + r / 2;
+    // r >= 2^30 (V << 2q >= 2^60 or q = 0 with V >= 2^61), so the high word (<= 2^28) is below r.
+    const int64_t inv = static_cast<int64_t>(
+        (rounded >> 32) < r ? detail::divide_u64_u32(static_cast<uint32_t>(rounded >> 32), static_cast<uint32_t>(rounded),
+                                                     static_cast<uint32_t>(r))
+                            : rounded / r);
     // Channel-outer order (same values): one rescale, gamma and beta per channel.
     for (int32_t c = c0; c < c0 + per_group; ++c) {
       const int32_t i = c * rq.channel_stride;

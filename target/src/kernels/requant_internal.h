@@ -117,6 +117,33 @@ inline uint32_t isqrt_u64_split(uint64_t x) {
   return root;
 }
 
+// floor(((high << 32) + low) / divisor) for high < divisor (so the quotient fits 32 bits): long
+// division in two 16-bit digits with the normalised divisor (Hacker's Delight, divlu), two 32-bit
+// divisions instead of a 64-bit division helper. test_kernels compares it with the 64-bit division.
+inline uint32_t divide_u64_u32(uint32_t high, uint32_t low, uint32_t divisor) {
+  const int s = fx::count_leading_zeros_u32(divisor);  // divisor > high >= 0, so s <= 31
+  const uint32_t v = divisor << s;
+  const uint32_t v1 = v >> 16, v0 = v & 0xFFFFu;
+  const uint32_t u32 = s == 0 ? high : (high << s) | (low >> (32 - s));
+  const uint32_t u10 = low << s;
+  const uint32_t u1 = u10 >> 16, u0 = u10 & 0xFFFFu;
+  uint32_t q1 = u32 / v1, rhat = u32 - q1 * v1;
+  while (q1 > 0xFFFFu || q1 * v0 > ((rhat << 16) | u1)) {
+    --q1;
+    rhat += v1;
+    if (rhat > 0xFFFFu) break;
+  }
+  const uint32_t u21 = (u32 << 16) + u1 - q1 * v;  // the partial remainder, < v
+  uint32_t q0 = u21 / v1;
+  rhat = u21 - q0 * v1;
+  while (q0 > 0xFFFFu || q0 * v0 > ((rhat << 16) | u0)) {
+    --q0;
+    rhat += v1;
+    if (rhat > 0xFFFFu) break;
+  }
+  return (q1 << 16) + q0;
+}
+
 inline int32_t requantize(int32_t acc, int32_t multiplier, int32_t shift) {
   return rescale(make_rescale(multiplier, shift), acc);
 }
