@@ -208,14 +208,21 @@ TEST_F(Models, EveryVariantTrainsThroughModelInterface) {
     EXPECT_GT(abs_sum(find_param(m->params(), "unet.final_conv.1.weight")->grad), 0.0) << variant_name(v);
     if (variant_uses_keypoints(v))
       EXPECT_GT(abs_sum(find_param(m->params(), "enc.front.head.weight")->grad), 0.0) << variant_name(v);
-    // A few SGD steps on one batch lower its loss (gradients point downhill in float too).
+    // A few SGD steps on one batch lower its loss (gradients point downhill in float too). The
+    // step has a fixed length in parameter space (gradient / its norm), so the check does not
+    // depend on the config's loss weights (m7's w_kp = 10 makes a plain lr-0.02 step overshoot).
     const double before = m->loss(batch, noise).total;
     for (int s = 0; s < 5; ++s) {
       m->params().zero_grad();
       m->forward_backward(batch, noise);
+      double norm2 = 0;
       for (auto& r : m->params().items())
         if (r.p->kind != nn::ParamKind::Buffer)
-          for (size_t i = 0; i < r.p->size(); ++i) r.p->value[i] -= 0.02f * r.p->grad[i];
+          for (size_t i = 0; i < r.p->size(); ++i) norm2 += double(r.p->grad[i]) * r.p->grad[i];
+      const float step = static_cast<float>(0.05 / std::sqrt(norm2 + 1e-30));
+      for (auto& r : m->params().items())
+        if (r.p->kind != nn::ParamKind::Buffer)
+          for (size_t i = 0; i < r.p->size(); ++i) r.p->value[i] -= step * r.p->grad[i];
     }
     EXPECT_LT(m->loss(batch, noise).total, before) << variant_name(v);
   }
