@@ -226,6 +226,11 @@ void conv2d_s8_bytes(const int8_t* in, int32_t in_zero_point, const Conv2dDims& 
   const uint32_t zp_pair = (static_cast<uint32_t>(in_zero_point) & 0xFFFFu) | (static_cast<uint32_t>(in_zero_point) << 16);
   const int32_t taps = d.k_h * d.k_w * d.in_c, groups_floor = taps >> 2, groups = (taps + 3) >> 2;
   const int32_t outputs = d.out_h * d.out_w;
+  // The channels' rescales once per call (the stem has 16 channels).
+  constexpr int32_t kMaxScaledChannels = 64;
+  detail::Rescale scales[kMaxScaledChannels];
+  const bool scaled = d.out_c <= kMaxScaledChannels;
+  for (int32_t c = 0; scaled && c < d.out_c; ++c) scales[c] = os.rescale_of(c);
   for (int32_t pos = 0; pos < outputs; pos += 2) {
     const bool single = pos + 1 == outputs;
     const int32_t pb = single ? pos : pos + 1;
@@ -252,7 +257,8 @@ void conv2d_s8_bytes(const int8_t* in, int32_t in_zero_point, const Conv2dDims& 
           acc[3] += xb * w[taps + i];
         }
       }
-      os.store_2x2(acc, oc, single, oa, ob);
+      if (scaled) os.store_2x2(acc, scales[oc], scales[oc + 1], oc, single, oa, ob);
+      else os.store_2x2(acc, oc, single, oa, ob);
     }
     if (oc < d.out_c) {  // odd last channel (the last row): plain loop over the bytes
       int32_t a = bias != nullptr ? bias[oc] : 0, b = a;
