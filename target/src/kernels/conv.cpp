@@ -62,12 +62,16 @@ struct OutStage {
   // usual parameters without a fused activation (shift <= 0, the whole int8 range) take a short
   // form: one SMLAL product, the rounding shift, QADD and SSAT. (A branch for fused ReLU ranges
   // as well made the channel loop slower here: more registers live across the SMLAD loop.)
-  void store_2x2(const int32_t acc[4], int32_t oc, bool single, int8_t* oa, int8_t* ob) const {
-    store_2x2(acc, rescale_of(oc), rescale_of(oc + 1), oc, single, oa, ob);
+  bool short_form(const detail::Rescale& r0, const detail::Rescale& r1) const {
+    return lo == -128 && hi == 127 && detail::rescale_is_plain(r0) && detail::rescale_is_plain(r1);
   }
-  void store_2x2(const int32_t acc[4], const detail::Rescale& r0, const detail::Rescale& r1, int32_t oc, bool single,
-                 int8_t* oa, int8_t* ob) const {
-    if (lo == -128 && hi == 127 && detail::rescale_is_plain(r0) && detail::rescale_is_plain(r1)) {
+  void store_2x2(const int32_t acc[4], int32_t oc, bool single, int8_t* oa, int8_t* ob) const {
+    const detail::Rescale r0 = rescale_of(oc), r1 = rescale_of(oc + 1);
+    store_2x2(acc, r0, r1, short_form(r0, r1), oc, single, oa, ob);
+  }
+  void store_2x2(const int32_t acc[4], const detail::Rescale& r0, const detail::Rescale& r1, bool is_short, int32_t oc,
+                 bool single, int8_t* oa, int8_t* ob) const {
+    if (is_short) {
       oa[oc] = static_cast<int8_t>(detail::add_zero_point_sat8(detail::rescale_plain(r0, acc[0]), zero_point));
       oa[oc + 1] = static_cast<int8_t>(detail::add_zero_point_sat8(detail::rescale_plain(r1, acc[1]), zero_point));
       if (!single) {
@@ -102,8 +106,10 @@ void conv2d_s8_c4(const int8_t* in, int32_t in_zero_point, const Conv2dDims& d, 
   // The channels' rescales once per call instead of once per output pair.
   constexpr int32_t kMaxScaledChannels = 256;
   detail::Rescale scales[kMaxScaledChannels];
+  bool short_pairs[kMaxScaledChannels / 2];
   const bool scaled = d.out_c <= kMaxScaledChannels;
   for (int32_t c = 0; scaled && c < d.out_c; ++c) scales[c] = os.rescale_of(c);
+  for (int32_t c = 0; scaled && c + 2 <= d.out_c; c += 2) short_pairs[c / 2] = os.short_form(scales[c], scales[c + 1]);
   for (int32_t pos = 0; pos < outputs; pos += 2) {
     const bool single = pos + 1 == outputs;  // odd last output: computed as a pair with itself
     const int32_t oya = pos / d.out_w, oxa = pos % d.out_w;
@@ -141,7 +147,7 @@ void conv2d_s8_c4(const int8_t* in, int32_t in_zero_point, const Conv2dDims& d, 
       acc[0] = acc[2] = bias != nullptr ? bias[oc] : 0;
       acc[1] = acc[3] = bias != nullptr ? bias[oc + 1] : 0;
       detail::dot2x2_groups(ab, groups, w0 + oc * w_taps, w_taps, acc);
-      if (scaled) os.store_2x2(acc, scales[oc], scales[oc + 1], oc, single, oa, ob);
+      if (scaled) os.store_2x2(acc, scales[oc], scales[oc + 1], short_pairs[oc / 2], oc, single, oa, ob);
       else os.store_2x2(acc, oc, single, oa, ob);
     }
     if (oc < d.out_c) {  // odd last channel: one weight row against both patches
@@ -229,8 +235,10 @@ void conv2d_s8_bytes(const int8_t* in, int32_t in_zero_point, const Conv2dDims& 
   // The channels' rescales once per call (the stem has 16 channels).
   constexpr int32_t kMaxScaledChannels = 64;
   detail::Rescale scales[kMaxScaledChannels];
+  bool short_pairs[kMaxScaledChannels / 2];
   const bool scaled = d.out_c <= kMaxScaledChannels;
   for (int32_t c = 0; scaled && c < d.out_c; ++c) scales[c] = os.rescale_of(c);
+  for (int32_t c = 0; scaled && c + 2 <= d.out_c; c += 2) short_pairs[c / 2] = os.short_form(scales[c], scales[c + 1]);
   for (int32_t pos = 0; pos < outputs; pos += 2) {
     const bool single = pos + 1 == outputs;
     const int32_t pb = single ? pos : pos + 1;
@@ -257,7 +265,7 @@ void conv2d_s8_bytes(const int8_t* in, int32_t in_zero_point, const Conv2dDims& 
           acc[3] += xb * w[taps + i];
         }
       }
-      if (scaled) os.store_2x2(acc, scales[oc], scales[oc + 1], oc, single, oa, ob);
+      if (scaled) os.store_2x2(acc, scales[oc], scales[oc + 1], short_pairs[oc / 2], oc, single, oa, ob);
       else os.store_2x2(acc, oc, single, oa, ob);
     }
     if (oc < d.out_c) {  // odd last channel (the last row): plain loop over the bytes
