@@ -248,8 +248,9 @@ IntTracker::Result IntTracker::track_point(const Pyramid& prev, const Pyramid& n
       clamp_guess();
       continue;
     }
-    // Template and gradient matrix G over the reference window.
-    const Bilinear wi = bilinear_weights(plx - (ipx << 16), ply - (ipy << 16));
+    // Template and gradient matrix G over the reference window. (Fractions by multiplying: a left
+    // shift of the negative ipx is undefined in C++17, UBSan's finding.)
+    const Bilinear wi = bilinear_weights(plx - ipx * kQ16One, ply - ipy * kQ16One);
     int64_t g11 = 0, g12 = 0, g22 = 0;
     for (int y = 0; y < W; ++y)
       for (int x = 0; x < W; ++x) {
@@ -284,7 +285,7 @@ IntTracker::Result IntTracker::track_point(const Pyramid& prev, const Pyramid& n
         if (l == 0) res.status = kLostOutOfImage;
         break;
       }
-      const Bilinear wj = bilinear_weights(qx - (iqx << 16), qy - (iqy << 16));
+      const Bilinear wj = bilinear_weights(qx - iqx * kQ16One, qy - iqy * kQ16One);
       int64_t b1 = 0, b2 = 0;
       for (int y = 0; y < W; ++y)
         for (int x = 0; x < W; ++x) {
@@ -322,8 +323,8 @@ IntTracker::Result IntTracker::track_point(const Pyramid& prev, const Pyramid& n
     if (outside(iqx, iqy, J)) {
       res.status = kLostOutOfImage;
     } else {
-      const Bilinear wi = bilinear_weights(plx - (ipx << 16), ply - (ipy << 16));
-      const Bilinear wj = bilinear_weights(qx - (iqx << 16), qy - (iqy << 16));
+      const Bilinear wi = bilinear_weights(plx - ipx * kQ16One, ply - ipy * kQ16One);
+      const Bilinear wj = bilinear_weights(qx - iqx * kQ16One, qy - iqy * kQ16One);
       int64_t sum = 0;
       for (int y = 0; y < W; ++y)
         for (int x = 0; x < W; ++x) sum += std::abs(sample(J, iqx + x, iqy + y, wj) - sample(I, ipx + x, ipy + y, wi));
