@@ -456,6 +456,15 @@ void test_elementwise() {
   hash_bytes(out, 200);
 }
 
+// add_s8 element by element, straight from docs/fixed-point.md (TFLite ADD).
+int32_t add_s8_naive(int8_t a, int8_t b, const AddParams& p) {
+  const int32_t x1 = fx::requantize(fx::saturating_left_shift(a - p.zero_point1, p.left_shift), p.multiplier1, p.shift1);
+  const int32_t x2 = fx::requantize(fx::saturating_left_shift(b - p.zero_point2, p.left_shift), p.multiplier2, p.shift2);
+  const int32_t sum = fx::saturate_to_int32(int64_t{x1} + x2);
+  const int32_t v = fx::saturate_to_int32(int64_t{fx::requantize(sum, p.out_multiplier, p.out_shift)} + p.out_zero_point);
+  return v < p.act_min ? p.act_min : (v > p.act_max ? p.act_max : v);
+}
+
 // add_s8 against its formula (fx primitives) on both sides of the 512-element table threshold,
 // with TFLite-like parameters and with a left shift that saturates the input stage.
 void test_add_paths() {
@@ -470,12 +479,7 @@ void test_add_paths() {
     for (int32_t count : counts) {
       add_s8(a, b, count, p, out);
       for (int32_t i = 0; i < count; ++i) {
-        const int32_t x1 = fx::requantize(fx::saturating_left_shift(a[i] - p.zero_point1, p.left_shift), p.multiplier1, p.shift1);
-        const int32_t x2 = fx::requantize(fx::saturating_left_shift(b[i] - p.zero_point2, p.left_shift), p.multiplier2, p.shift2);
-        const int32_t sum = fx::saturate_to_int32(int64_t{x1} + x2);
-        int32_t v = fx::saturate_to_int32(int64_t{fx::requantize(sum, p.out_multiplier, p.out_shift)} + p.out_zero_point);
-        v = v < p.act_min ? p.act_min : (v > p.act_max ? p.act_max : v);
-        mismatches += out[i] != v;
+        mismatches += out[i] != add_s8_naive(a[i], b[i], p);
       }
       hash_bytes(out, static_cast<size_t>(count));
     }
@@ -499,12 +503,7 @@ void test_add_table_edges() {
   for (const AddParams& p : params) {
     add_s8(a, b, 600, p, out);
     for (int32_t i = 0; i < 600; ++i) {
-      const int32_t x1 = fx::requantize(fx::saturating_left_shift(a[i] - p.zero_point1, p.left_shift), p.multiplier1, p.shift1);
-      const int32_t x2 = fx::requantize(fx::saturating_left_shift(b[i] - p.zero_point2, p.left_shift), p.multiplier2, p.shift2);
-      const int32_t sum = fx::saturate_to_int32(int64_t{x1} + x2);
-      int32_t v = fx::saturate_to_int32(int64_t{fx::requantize(sum, p.out_multiplier, p.out_shift)} + p.out_zero_point);
-      v = v < p.act_min ? p.act_min : (v > p.act_max ? p.act_max : v);
-      mismatches += out[i] != v;
+      mismatches += out[i] != add_s8_naive(a[i], b[i], p);
     }
   }
   DPGA_CHECK_EQ(mismatches, 0);
