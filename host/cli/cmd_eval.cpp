@@ -22,8 +22,8 @@ namespace {
 struct EvalArgs {
   std::vector<std::string> policies, reports, clicks;
   std::string task = "ring", conditions = "id,pos-ood,app-ood,pos-app-ood", correct = "none", override_spec = "all";
-  std::string out, video, label, cameras;
-  int rollouts = 10, threads = 2;
+  std::string out, video, label, cameras, sampler = "ddim";
+  int rollouts = 10, threads = 2, ddim_steps = 0;
   uint64_t seed = 0;
   double click_noise = 0, track_noise = 0;
   bool json = false, quiet = false;
@@ -118,6 +118,11 @@ void run() {
   ro.click_noise_px = args.click_noise;
   require(args.track_noise >= 0, "--track-noise must be >= 0");
   ro.track_noise_px = args.track_noise;
+  require(args.sampler == "ddim" || args.sampler == "ddpm", "--sampler must be ddim or ddpm, not '" + args.sampler + "'");
+  require(args.ddim_steps >= 0, "--ddim-steps must be >= 0");
+  require(args.sampler == "ddim" || args.ddim_steps == 0, "--ddim-steps needs --sampler ddim");
+  ro.sampling.ddpm = args.sampler == "ddpm";
+  ro.sampling.ddim_steps = args.ddim_steps;
   if (!args.out.empty()) {
     fs::create_directories(args.out);
     check_writable_destination(args.out + "/rollouts.csv");
@@ -131,7 +136,7 @@ void run() {
   std::string variant, kind;
   std::unique_ptr<eval::EvalPolicy> first;
   for (const auto& p : args.policies) {
-    auto pol = eval::load_policy(p);
+    auto pol = eval::load_policy(p, ro.sampling);
     eval::check_policy_for_task(pol->info(), args.task);
     if (variant.empty()) {
       variant = pol->info().variant;
@@ -226,6 +231,8 @@ dpga::cli::Command eval_command("eval", "closed-loop rollouts in simulation: suc
                  "corrected keypoints: names or indices, optional @camera; all | dynamic | static");
   app.add_option("--click", args.clicks, "explicit first-frame click NAME=U,V[@camera] (pixels); repeatable");
   app.add_option("--click-noise", args.click_noise, "sigma of Gaussian click noise in px (oracle)");
+  app.add_option("--sampler", args.sampler, "float checkpoints: ddim (default, as the target) | ddpm (full chain; a study)");
+  app.add_option("--ddim-steps", args.ddim_steps, "float checkpoints: DDIM steps (default: the config's)");
   app.add_option("--track-noise", args.track_noise,
                  "sigma px of noise on the tracked keypoints fed to the model every step (float models)");
   app.add_option("--label", args.label, "the table's Policy column (default DP-GA / DP / MOP)");

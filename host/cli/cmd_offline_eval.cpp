@@ -75,6 +75,9 @@ void run_offline_eval() {
   std::printf("  action MSE %s %.5f vs constant-mean baseline %.5f (normalised [-1,1]); ratio %.3f\n",
               args.ddpm ? "DDPM" : "DDIM", r.action_mse, r.baseline_mse, r.action_mse / r.baseline_mse);
   std::printf("  raw units: %.6f vs %.6f\n", r.action_mse_raw, r.baseline_mse_raw);
+  std::printf("  per action dimension (normalised):");
+  for (double v : r.action_mse_per_dim) std::printf(" %.5f", v);
+  std::printf("\n");
 }
 
 Command offline_eval_command("offline-eval", "keypoint RMSE and sampler action MSE of a checkpoint on held-out episodes",

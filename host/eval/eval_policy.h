@@ -27,7 +27,7 @@ struct PolicyInfo {
   std::string task;        // "" when the file does not say (a float checkpoint without a dataset)
   std::vector<std::string> cameras;
   int width = 0, height = 0, keypoints = 0;
-  int action_horizon = 0, action_execute = 0, state_dim = 0, action_dim = 0;
+  int obs_horizon = 0, action_horizon = 0, action_execute = 0, state_dim = 0, action_dim = 0;
   bool predicts_keypoints = false;  // default / coord / ablations (not dp, mop-*)
   bool uses_overrides = false;      // keypoint variants and mop-* (markers)
   uint64_t training_seed = 0;
@@ -76,9 +76,17 @@ class EvalPolicy {
   virtual void set_keypoint_noise(double sigma_px, uint64_t seed) = 0;
 };
 
-// `.dpga` -> target library, anything else -> float checkpoint. Throws dpga::Error.
-std::unique_ptr<EvalPolicy> load_policy(const std::string& path);
-std::unique_ptr<EvalPolicy> load_float_policy(const std::string& path);
+// How a float checkpoint samples its chunks (a study knob: the target always runs the blob's DDIM).
+struct FloatSampling {
+  bool ddpm = false;   // true: the full DDPM chain of the training schedule instead of DDIM
+  int ddim_steps = 0;  // 0 = the config's diffusion.ddim_steps
+  bool is_default() const { return !ddpm && ddim_steps == 0; }
+};
+
+// `.dpga` -> target library, anything else -> float checkpoint. Throws dpga::Error (also for a
+// non-default `sampling` with a .dpga, which has its DDIM coefficients baked in).
+std::unique_ptr<EvalPolicy> load_policy(const std::string& path, const FloatSampling& sampling = {});
+std::unique_ptr<EvalPolicy> load_float_policy(const std::string& path, const FloatSampling& sampling = {});
 std::unique_ptr<EvalPolicy> load_target_policy(const std::string& path);
 
 }  // namespace dpga::eval

@@ -13,9 +13,17 @@ namespace {
 
 int32_t to_q16(double v) { return static_cast<int32_t>(std::lround(v * 65536.0)); }
 
+policy::FloatPolicyOptions options_of(const FloatSampling& s) {
+  require(s.ddim_steps >= 0, "DDIM steps must be >= 0");
+  policy::FloatPolicyOptions o;
+  o.sampler = s.ddpm ? policy::SamplerKind::kDdpm : policy::SamplerKind::kDdim;
+  o.ddim_steps = s.ddim_steps;
+  return o;
+}
+
 class FloatEvalPolicy : public EvalPolicy {
  public:
-  explicit FloatEvalPolicy(const std::string& path) : fp_(path) {
+  FloatEvalPolicy(const std::string& path, const FloatSampling& sampling) : fp_(path, options_of(sampling)) {
     const policy::PolicyConfig& c = fp_.config();
     info_.path = path;
     info_.kind = "float";
@@ -24,6 +32,7 @@ class FloatEvalPolicy : public EvalPolicy {
     info_.width = c.image_width;
     info_.height = c.image_height;
     info_.keypoints = c.attention.keypoints_per_camera;
+    info_.obs_horizon = c.obs_horizon;
     info_.action_horizon = c.action_horizon;
     info_.action_execute = c.action_execute;
     info_.state_dim = c.state_dim;
@@ -196,16 +205,20 @@ class FloatEvalPolicy : public EvalPolicy {
 
 }  // namespace
 
-std::unique_ptr<EvalPolicy> load_float_policy(const std::string& path) {
-  return std::make_unique<FloatEvalPolicy>(path);
+std::unique_ptr<EvalPolicy> load_float_policy(const std::string& path, const FloatSampling& sampling) {
+  return std::make_unique<FloatEvalPolicy>(path, sampling);
 }
 
-std::unique_ptr<EvalPolicy> load_policy(const std::string& path) {
+std::unique_ptr<EvalPolicy> load_policy(const std::string& path, const FloatSampling& sampling) {
   std::error_code ec;
   require(std::filesystem::is_regular_file(path, ec), "policy file not found: " + path);
   const std::string ext = std::filesystem::path(path).extension().string();
-  if (ext == ".dpga") return load_target_policy(path);
-  return load_float_policy(path);
+  if (ext == ".dpga") {
+    require(sampling.is_default(), "sampler options apply to float checkpoints only: " + path +
+                                       " runs the DDIM coefficients stored in the blob");
+    return load_target_policy(path);
+  }
+  return load_float_policy(path, sampling);
 }
 
 }  // namespace dpga::eval

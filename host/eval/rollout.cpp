@@ -234,10 +234,14 @@ RolloutResult run_rollout(EvalPolicy& policy, const RolloutSpec& spec, const Rol
     if (have_prev && info.action_execute > 1) policy.observe(frame_of(prev_obs));
     StepResult r = policy.act(frame_of(obs), mix(noise_base, static_cast<uint64_t>(chunk++)));
     if (video) video->add(obs.rgb[0], r.keypoints_px, r.override_px, r.override_on, info.keypoints);
-    const int n = std::min(info.action_execute, info.action_horizon);
+    // The chunk starts at the oldest observation step (training's convention, DP's): its entry
+    // obs_horizon - 1 is the action for the current frame, so execution starts there.
+    const int first = std::max(0, info.obs_horizon - 1);
+    const int n = std::min(info.action_execute, info.action_horizon - first);
     for (int i = 0; i < n && !env.done(); ++i) {
       sim::Action a;
-      for (int j = 0; j < sim::kStateDim; ++j) a[j] = r.actions[static_cast<size_t>(i) * info.action_dim + j];
+      for (int j = 0; j < sim::kStateDim; ++j)
+        a[j] = r.actions[static_cast<size_t>(first + i) * info.action_dim + j];
       prev_obs = obs;
       have_prev = true;
       obs = env.step(a);
@@ -304,7 +308,7 @@ std::vector<RolloutResult> run_rollouts(const std::vector<std::string>& paths, c
     std::vector<std::unique_ptr<EvalPolicy>> pol(paths.size());
     for (size_t i = 0; i < specs.size(); ++i) {
       const int p = specs[i].policy_index;
-      if (!pol[p]) pol[p] = load_policy(paths[p]);
+      if (!pol[p]) pol[p] = load_policy(paths[p], o.sampling);
       results[i] = run_rollout(*pol[p], specs[i], options_for(o, specs[i]));
       ++done;
       ok += results[i].success ? 1 : 0;
@@ -313,7 +317,7 @@ std::vector<RolloutResult> run_rollouts(const std::vector<std::string>& paths, c
     return results;
   }
   std::vector<PolicyInfo> infos;
-  for (const std::string& p : paths) infos.push_back(load_policy(p)->info());
+  for (const std::string& p : paths) infos.push_back(load_policy(p, o.sampling)->info());
   std::fflush(stdout);
   std::fflush(stderr);
   std::vector<int> fds;
@@ -330,7 +334,7 @@ std::vector<RolloutResult> run_rollouts(const std::vector<std::string>& paths, c
         std::vector<std::unique_ptr<EvalPolicy>> pol(paths.size());
         for (size_t i = static_cast<size_t>(w); i < specs.size(); i += static_cast<size_t>(threads)) {
           const int p = specs[i].policy_index;
-          if (!pol[p]) pol[p] = load_policy(paths[p]);
+          if (!pol[p]) pol[p] = load_policy(paths[p], o.sampling);
           const RolloutResult r = run_rollout(*pol[p], specs[i], options_for(o, specs[i]));
           char line[128];
           std::snprintf(line, sizeof line, "R %zu %d %d %d %.6f\n", i, r.success ? 1 : 0, r.steps,

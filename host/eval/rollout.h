@@ -56,6 +56,7 @@ struct RolloutOptions {
   std::vector<Click> clicks;     // explicit first-frame clicks (override oracle positions)
   double click_noise_px = 0;     // sigma of the Gaussian click noise (oracle)
   double track_noise_px = 0;     // sigma of noise on the keypoints fed to the model (float only)
+  FloatSampling sampling;        // float checkpoints: DDIM (default) / DDPM, DDIM step count
   std::string video_path;        // "" = no video; else an .avi with keypoints drawn (run_rollout)
   std::string video_dir;         // run_rollouts: a video of the first rollout per policy x condition
   int video_scale = 4;

@@ -60,6 +60,7 @@ class TargetEvalPolicy : public EvalPolicy {
     info_.width = d.image_width;
     info_.height = d.image_height;
     info_.keypoints = d.keypoints;
+    info_.obs_horizon = d.obs_horizon;
     info_.action_horizon = d.action_horizon;
     info_.action_execute = d.action_execute;
     info_.state_dim = d.state_dim;

@@ -18,6 +18,7 @@ nlohmann::json OfflineEvalResult::to_json() const {
           {"kp_rmse_px", num(kp_rmse_px)},
           {"kp_rmse_px_per_keypoint", per},
           {"action_mse", action_mse},
+          {"action_mse_per_dim", action_mse_per_dim},
           {"baseline_mse", baseline_mse},
           {"action_mse_raw", action_mse_raw},
           {"baseline_mse_raw", baseline_mse_raw},
@@ -61,6 +62,7 @@ OfflineEvalResult offline_eval(FloatPolicy& policy, const std::vector<const data
   std::vector<double> kp_sq(K, 0.0);
   std::vector<int64_t> kp_n(K, 0);
   double se = 0, se_base = 0, se_raw = 0, se_base_raw = 0;
+  std::vector<double> se_dim(static_cast<size_t>(Da), 0.0);
   int64_t n_act = 0;
   for (size_t e = 0; e < episodes.size(); ++e) {
     const data::Episode& ep = *episodes[e];
@@ -124,6 +126,7 @@ OfflineEvalResult offline_eval(FloatPolicy& policy, const std::vector<const data
           const double dn = an.normalize(i, pred) - an.normalize(i, demo);
           const double bn = an.normalize(i, mean[i]) - an.normalize(i, demo);
           se += dn * dn, se_base += bn * bn;
+          se_dim[i] += dn * dn;
           se_raw += (pred - demo) * (pred - demo), se_base_raw += (mean[i] - demo) * (mean[i] - demo);
           ++n_act;
         }
@@ -143,6 +146,7 @@ OfflineEvalResult offline_eval(FloatPolicy& policy, const std::vector<const data
   r.kp_rmse_px = n > 0 ? std::sqrt(sq / n) : NAN;
   require(n_act > 0, "offline evaluation: the episodes are too short for one action window");
   r.action_mse = se / n_act, r.baseline_mse = se_base / n_act;
+  for (int i = 0; i < Da; ++i) r.action_mse_per_dim.push_back(se_dim[i] / (n_act / Da));
   r.action_mse_raw = se_raw / n_act, r.baseline_mse_raw = se_base_raw / n_act;
   return r;
 }

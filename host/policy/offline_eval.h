@@ -31,6 +31,7 @@ struct OfflineEvalResult {
   double kp_rmse_px = NAN;          // over all compared keypoints
   std::vector<double> kp_rmse_px_per_keypoint;  // [K] (over cameras)
   double action_mse = 0;            // normalised units, mean over windows, steps, dims
+  std::vector<double> action_mse_per_dim;  // [Da] the same per action dimension (joints, gripper)
   double baseline_mse = 0;          // constant mean action, same units
   double action_mse_raw = 0, baseline_mse_raw = 0;  // raw units (rad, gripper)
   nlohmann::json to_json() const;

@@ -203,7 +203,9 @@ struct PolicyInput {
 };
 // Outputs; every pointer except actions may be null.
 struct PolicyOutput {
-  int32_t* actions;         // [action_horizon][action_dim] Q16 dataset units (policy_step only)
+  int32_t* actions;         // [action_horizon][action_dim] Q16 dataset units (policy_step only);
+                            // row 0 belongs to the oldest observation frame, so a controller
+                            // executes rows obs_horizon - 1 ... (row obs_horizon - 1 = this frame)
   int16_t* sample;          // [action_horizon][action_dim] the final normalised sample, Q12
   int32_t* keypoints_unit;  // [cameras][keypoints][2] predicted, unit coordinates Q16
   int32_t* keypoints_px;    // [cameras][keypoints][2] predicted, pixels Q16

@@ -124,6 +124,8 @@ TEST_F(EvalCli, BadInputIsOneErrorLine) {
   expect_one_error_line(run(base + "--correct interactive", "env -u DISPLAY "), "needs a display");
   expect_one_error_line(run(base + "--correct sometimes"), "unknown correction");
   expect_one_error_line(run("eval --policy " + dir_ + "/missing.ckpt --task ring"), "not found");
+  expect_one_error_line(run(base + "--sampler euler"), "--sampler must be ddim or ddpm");
+  expect_one_error_line(run(base + "--sampler ddpm --ddim-steps 4"), "--ddim-steps needs --sampler ddim");
 }
 
 // Oracle correction: the selected keypoints at their projected truth; click noise is seeded.
@@ -195,6 +197,60 @@ TEST_F(EvalCli, TrackerCarriesDynamicOverridesStaticStay) {
   EXPECT_DOUBLE_EQ(r2.override_px[2], 24.0);
   EXPECT_DOUBLE_EQ(r2.override_px[3], 6.0);
   EXPECT_EQ(pol->lost_track_frames(), 0);
+}
+
+namespace {
+
+// A policy whose chunk holds the current joints, except row 0 (the oldest observation frame's
+// action, already executed) which is NaN: the env rejects non-finite actions, so a rollout that
+// executed row 0 would throw.
+class HoldStillPolicy : public eval::EvalPolicy {
+ public:
+  HoldStillPolicy() {
+    info_.kind = "float";
+    info_.variant = "dp";
+    info_.task = "ring";
+    info_.cameras = {"front"};
+    info_.width = 128;
+    info_.height = 96;
+    info_.obs_horizon = 2;
+    info_.action_horizon = 16;
+    info_.action_execute = 8;
+    info_.state_dim = info_.action_dim = 7;
+  }
+  const eval::PolicyInfo& info() const override { return info_; }
+  void reset(const eval::Overrides&) override { calls = 0; }
+  void track(const eval::Frame&) override {}
+  void observe(const eval::Frame&) override {}
+  eval::StepResult act(const eval::Frame& f, uint64_t) override {
+    ++calls;
+    eval::StepResult r;
+    for (int s = 0; s < info_.action_horizon; ++s)
+      for (int j = 0; j < 7; ++j) r.actions.push_back(s == 0 ? std::nan("") : f.state[j]);
+    return r;
+  }
+  std::vector<double> predict_keypoints(const eval::Frame&) override { return {}; }
+  int lost_track_frames() const override { return 0; }
+  void set_keypoint_noise(double, uint64_t) override {}
+  int calls = 0;
+
+ private:
+  eval::PolicyInfo info_;
+};
+
+}  // namespace
+
+// Execution starts at chunk row obs_horizon - 1 (the current frame), as the chunk was trained.
+TEST(Rollout, ExecutesFromTheCurrentFramesRow) {
+  HoldStillPolicy p;
+  eval::RolloutSpec spec;
+  spec.task = "ring";
+  eval::RolloutResult r;
+  ASSERT_NO_THROW(r = eval::run_rollout(p, spec, {}));
+  EXPECT_FALSE(r.success);
+  EXPECT_GT(r.steps, 100);
+  // 8 actions per chunk until the timeout.
+  EXPECT_EQ(p.calls, (r.steps + 7) / 8);
 }
 
 TEST(Report, TableMeanStdOverSeedsAndCsvRoundTrip) {
