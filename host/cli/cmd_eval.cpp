@@ -22,7 +22,7 @@ namespace {
 struct EvalArgs {
   std::vector<std::string> policies, reports, clicks;
   std::string task = "ring", conditions = "id,pos-ood,app-ood,pos-app-ood", correct = "none", override_spec = "all";
-  std::string out, video, label, cameras, sampler = "ddim";
+  std::string out, video, trace, label, cameras, sampler = "ddim";
   int rollouts = 10, threads = 2, ddim_steps = 0;
   uint64_t seed = 0;
   double click_noise = 0, track_noise = 0;
@@ -190,6 +190,10 @@ void run() {
     fs::create_directories(args.video);
     ro.video_dir = args.video;
   }
+  if (!args.trace.empty()) {
+    fs::create_directories(args.trace);
+    ro.trace_dir = args.trace;
+  }
 
   std::vector<eval::RolloutSpec> specs;
   for (size_t p = 0; p < args.policies.size(); ++p)
@@ -238,6 +242,7 @@ dpga::cli::Command eval_command("eval", "closed-loop rollouts in simulation: suc
   app.add_option("--label", args.label, "the table's Policy column (default DP-GA / DP / MOP)");
   app.add_option("--out", args.out, "directory for rollouts.csv, table.md, success.png");
   app.add_option("--video", args.video, "directory for rollout videos (first rollout per condition)");
+  app.add_option("--trace", args.trace, "directory for per-step CSV traces (state, executed action; first rollout per condition)");
   app.add_flag("--quiet", args.quiet, "no progress bar");
   dpga::cli::add_json_flag(app, args.json);
   app.callback(run);

@@ -11,6 +11,7 @@
 #include <cstdio>
 #include <chrono>
 #include <cmath>
+#include <fstream>
 #include <memory>
 #include <mutex>
 #include <thread>
@@ -223,6 +224,18 @@ RolloutResult run_rollout(EvalPolicy& policy, const RolloutSpec& spec, const Rol
   std::unique_ptr<OverlayVideo> video;
   if (!o.video_path.empty()) video = std::make_unique<OverlayVideo>(o.video_path, info.width, info.height, o.video_scale);
 
+  // Per-step trace: the measured state and the executed action (diagnosing a policy's failures).
+  std::unique_ptr<std::ofstream> trace;
+  if (!o.trace_path.empty()) {
+    trace = std::make_unique<std::ofstream>(o.trace_path);
+    require(trace->good(), "cannot write " + o.trace_path);
+    *trace << "step,chunk";
+    for (int j = 0; j < sim::kStateDim; ++j) *trace << ",state" << j;
+    for (int j = 0; j < sim::kStateDim; ++j) *trace << ",action" << j;
+    *trace << "\n";
+    trace->precision(6);
+  }
+
   const uint64_t noise_base = mix(env_seed(spec), 0xD1FFull);
   int chunk = 0;
   bool success = false;
@@ -242,6 +255,12 @@ RolloutResult run_rollout(EvalPolicy& policy, const RolloutSpec& spec, const Rol
       sim::Action a;
       for (int j = 0; j < sim::kStateDim; ++j)
         a[j] = r.actions[static_cast<size_t>(first + i) * info.action_dim + j];
+      if (trace) {
+        *trace << env.steps() << ',' << chunk - 1;
+        for (int j = 0; j < sim::kStateDim; ++j) *trace << ',' << obs.state[j];
+        for (int j = 0; j < sim::kStateDim; ++j) *trace << ',' << a[j];
+        *trace << '\n';
+      }
       prev_obs = obs;
       have_prev = true;
       obs = env.step(a);
@@ -277,9 +296,11 @@ namespace {
 RolloutOptions options_for(const RolloutOptions& o, const RolloutSpec& s) {
   RolloutOptions ro = o;
   ro.video_path.clear();
-  if (!o.video_dir.empty() && s.rollout_index == 0)
-    ro.video_path = o.video_dir + "/" + s.task + "_p" + std::to_string(s.policy_index) + "_" +
-                    sim::condition_name(s.condition) + "_" + correction_name(o.correction) + ".avi";
+  ro.trace_path.clear();
+  const std::string stem = s.task + "_p" + std::to_string(s.policy_index) + "_" + sim::condition_name(s.condition) +
+                           "_" + correction_name(o.correction);
+  if (!o.video_dir.empty() && s.rollout_index == 0) ro.video_path = o.video_dir + "/" + stem + ".avi";
+  if (!o.trace_dir.empty() && s.rollout_index == 0) ro.trace_path = o.trace_dir + "/" + stem + ".csv";
   return ro;
 }
 

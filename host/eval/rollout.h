@@ -59,6 +59,8 @@ struct RolloutOptions {
   FloatSampling sampling;        // float checkpoints: DDIM (default) / DDPM, DDIM step count
   std::string video_path;        // "" = no video; else an .avi with keypoints drawn (run_rollout)
   std::string video_dir;         // run_rollouts: a video of the first rollout per policy x condition
+  std::string trace_path;        // "" = none; else a per-step CSV (step, chunk, state, executed action)
+  std::string trace_dir;         // run_rollouts: a trace of the first rollout per policy x condition
   int video_scale = 4;
 };
 
