@@ -24,6 +24,7 @@ struct EvalArgs {
   std::string task = "ring", conditions = "id,pos-ood,app-ood,pos-app-ood", correct = "none", override_spec = "all";
   std::string out, video, trace, label, cameras, sampler = "ddim";
   int rollouts = 10, threads = 2, ddim_steps = 0;
+  double ddim_eta = -1;
   uint64_t seed = 0;
   double click_noise = 0, track_noise = 0;
   bool json = false, quiet = false;
@@ -123,6 +124,8 @@ void run() {
   require(args.sampler == "ddim" || args.ddim_steps == 0, "--ddim-steps needs --sampler ddim");
   ro.sampling.ddpm = args.sampler == "ddpm";
   ro.sampling.ddim_steps = args.ddim_steps;
+  require(args.ddim_eta < 0 || (args.ddim_eta <= 1 && args.sampler == "ddim"), "--ddim-eta must be in [0, 1] with --sampler ddim");
+  ro.sampling.ddim_eta = args.ddim_eta;
   if (!args.out.empty()) {
     fs::create_directories(args.out);
     check_writable_destination(args.out + "/rollouts.csv");
@@ -237,6 +240,7 @@ dpga::cli::Command eval_command("eval", "closed-loop rollouts in simulation: suc
   app.add_option("--click-noise", args.click_noise, "sigma of Gaussian click noise in px (oracle)");
   app.add_option("--sampler", args.sampler, "float checkpoints: ddim (default, as the target) | ddpm (full chain; a study)");
   app.add_option("--ddim-steps", args.ddim_steps, "float checkpoints: DDIM steps (default: the config's)");
+  app.add_option("--ddim-eta", args.ddim_eta, "float checkpoints: DDIM eta in [0, 1] (default: the config's)");
   app.add_option("--track-noise", args.track_noise,
                  "sigma px of noise on the tracked keypoints fed to the model every step (float models)");
   app.add_option("--label", args.label, "the table's Policy column (default DP-GA / DP / MOP)");

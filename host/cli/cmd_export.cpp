@@ -19,6 +19,7 @@ using namespace dpga;
 
 struct Args {
   std::string ckpt, out, task;
+  double ddim_eta = -1;
   bool json = false;
 } args;
 
@@ -38,6 +39,12 @@ void run() {
   out.meta["task"] = task;
   out.meta["exported_from"] = args.ckpt;
   out.meta["weights_only"] = true;
+  if (args.ddim_eta >= 0) {
+    // The sampler's eta is an inference choice (the network is the same): record it in the config.
+    require(args.ddim_eta <= 1, "export: --ddim-eta must be in [0, 1]");
+    require(out.meta.contains("config") && out.meta["config"].contains("diffusion"), "export: the checkpoint has no config");
+    out.meta["config"]["diffusion"]["ddim_eta"] = args.ddim_eta;
+  }
   size_t kept = 0;
   for (policy::NamedTensor& t : in.tensors)
     if (t.name.rfind("ema/", 0) == 0) out.tensors.push_back(std::move(t)), ++kept;
@@ -57,6 +64,7 @@ cli::Command export_command("export", "weights-only copy of a checkpoint (EMA we
   app.add_option("--ckpt", args.ckpt, "training checkpoint (RUN/final.ckpt or last.ckpt)")->required();
   app.add_option("--out", args.out, "output checkpoint")->required();
   app.add_option("--task", args.task, "task to record (default: from the checkpoint's dataset)");
+  app.add_option("--ddim-eta", args.ddim_eta, "DDIM eta in [0, 1] to record in the config (default: keep the checkpoint's)");
   cli::add_json_flag(app, args.json);
   app.callback(run);
 }, 40);

@@ -18,6 +18,7 @@ struct Args {
   std::string ckpt, data;
   std::vector<int> episodes;
   int stride = 1, threads = 2, ddim_steps = 0;
+  double ddim_eta = -1;
   uint64_t seed = 0;
   bool raw_weights = false, ddpm = false, json = false, quiet = false;
 } args;
@@ -32,6 +33,8 @@ void run_offline_eval() {
   po.use_ema = !args.raw_weights;
   po.sampler = args.ddpm ? SamplerKind::kDdpm : SamplerKind::kDdim;
   po.ddim_steps = args.ddim_steps;
+  require(args.ddim_eta <= 1, "--ddim-eta must be in [0, 1]");
+  po.ddim_eta = args.ddim_eta;
   const Checkpoint ckpt = load_checkpoint(args.ckpt);
   FloatPolicy policy(ckpt, po);
   std::vector<int> ids = args.episodes.empty() ? held_out_episodes(ckpt.meta) : args.episodes;
@@ -89,6 +92,7 @@ Command offline_eval_command("offline-eval", "keypoint RMSE and sampler action M
   app.add_option("--seed", args.seed, "sampler noise seed")->capture_default_str();
   app.add_option("--threads", args.threads, "OpenMP threads")->capture_default_str();
   app.add_option("--ddim-steps", args.ddim_steps, "DDIM steps (default: the config's)");
+  app.add_option("--ddim-eta", args.ddim_eta, "DDIM eta in [0, 1] (default: the config's)");
   app.add_flag("--ddpm", args.ddpm, "sample with the full DDPM instead of DDIM");
   app.add_flag("--raw-weights", args.raw_weights, "use the raw instead of the EMA weights");
   app.add_flag("--quiet", args.quiet, "no progress bar");

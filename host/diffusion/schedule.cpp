@@ -42,8 +42,9 @@ void add_noise(const NoiseSchedule& s, int t, const float* x0, const float* eps,
   for (int i = 0; i < n; ++i) xt[i] = a * x0[i] + b * eps[i];
 }
 
-DdimSampler::DdimSampler(const NoiseSchedule& s, int steps, bool clip) : clip_(clip) {
+DdimSampler::DdimSampler(const NoiseSchedule& s, int steps, bool clip, double eta) : clip_(clip), eta_(eta) {
   require(steps >= 1 && steps <= s.train_steps, "ddim steps must be in [1, train_steps]");
+  require(eta >= 0 && eta <= 1, "ddim eta must be in [0, 1]");
   const int ratio = s.train_steps / steps;
   for (int k = steps - 1; k >= 0; --k) timesteps_.push_back(k * ratio);
   for (int t : timesteps_) {
@@ -55,17 +56,21 @@ DdimSampler::DdimSampler(const NoiseSchedule& s, int steps, bool clip) : clip_(c
     c.inv_sqrt_ab = 1.0 / std::sqrt(ab);
     c.sqrt_1mab_over_sab = std::sqrt(1.0 - ab) / std::sqrt(ab);
     c.sqrt_ab_prev = std::sqrt(ab_prev);
-    c.sqrt_1mab_prev = std::sqrt(1.0 - ab_prev);
+    c.sigma = eta * std::sqrt((1.0 - ab_prev) / (1.0 - ab)) * std::sqrt(1.0 - ab / ab_prev);
+    c.dir_eps = std::sqrt(std::max(0.0, 1.0 - ab_prev - c.sigma * c.sigma));
     coeffs_.push_back(c);
   }
 }
 
-void DdimSampler::step(int k, const float* eps, float* x, int n) const {
+void DdimSampler::step(int k, const float* eps, float* x, int n, const float* z) const {
   const DdimStepCoeffs& c = coeffs_.at(k);
+  require(c.sigma == 0 || z != nullptr, "DDIM step with eta > 0 needs noise");
   for (int i = 0; i < n; ++i) {
     double x0 = c.inv_sqrt_ab * x[i] - c.sqrt_1mab_over_sab * eps[i];
     if (clip_) x0 = std::clamp(x0, -1.0, 1.0);
-    x[i] = static_cast<float>(c.sqrt_ab_prev * x0 + c.sqrt_1mab_prev * eps[i]);
+    double next = c.sqrt_ab_prev * x0 + c.dir_eps * eps[i];
+    if (c.sigma > 0) next += c.sigma * z[i];
+    x[i] = static_cast<float>(next);
   }
 }
 

@@ -80,7 +80,8 @@ class EvalPolicy {
 struct FloatSampling {
   bool ddpm = false;   // true: the full DDPM chain of the training schedule instead of DDIM
   int ddim_steps = 0;  // 0 = the config's diffusion.ddim_steps
-  bool is_default() const { return !ddpm && ddim_steps == 0; }
+  double ddim_eta = -1;  // < 0 = the config's diffusion.ddim_eta
+  bool is_default() const { return !ddpm && ddim_steps == 0 && ddim_eta < 0; }
 };
 
 // `.dpga` -> target library, anything else -> float checkpoint. Throws dpga::Error (also for a

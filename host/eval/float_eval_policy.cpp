@@ -18,6 +18,7 @@ policy::FloatPolicyOptions options_of(const FloatSampling& s) {
   policy::FloatPolicyOptions o;
   o.sampler = s.ddpm ? policy::SamplerKind::kDdpm : policy::SamplerKind::kDdim;
   o.ddim_steps = s.ddim_steps;
+  o.ddim_eta = s.ddim_eta;
   return o;
 }
 

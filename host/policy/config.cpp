@@ -28,6 +28,12 @@ class Reader {
       throw Error("config: key '" + path(key) + "' has the wrong type (" + it->dump() + ")");
     }
   }
+  // A key added after checkpoints were written with the config: absent keeps `out`'s default.
+  template <typename T>
+  void get_optional(const char* key, T& out) {
+    if (j_.find(key) != j_.end()) get(key, out);
+    seen_.insert(key);
+  }
   const json& sub(const char* key) {
     seen_.insert(key);
     auto it = j_.find(key);
@@ -93,6 +99,7 @@ PolicyConfig PolicyConfig::from_json(const json& j) {
     d.get("beta_schedule", c.diffusion.beta_schedule);
     d.get("clip_sample", c.diffusion.clip_sample);
     d.get("ddim_steps", c.diffusion.ddim_steps);
+    d.get_optional("ddim_eta", c.diffusion.ddim_eta);  // session 3; older configs mean eta = 0
     d.done();
   }
   {
@@ -148,6 +155,7 @@ PolicyConfig PolicyConfig::from_json(const json& j) {
           "config: action_horizon must be divisible by 2^(levels-1) of the U-Net");
   require(c.action_execute <= c.action_horizon, "config: action_execute must be <= action_horizon");
   require(c.diffusion.ddim_steps <= c.diffusion.train_steps, "config: diffusion.ddim_steps must be <= train_steps");
+  require(c.diffusion.ddim_eta >= 0 && c.diffusion.ddim_eta <= 1, "config: diffusion.ddim_eta must be in [0, 1]");
   require(c.loss.routing_override_prob >= 0 && c.loss.routing_override_prob <= 1,
           "config: loss.routing_override_prob must be in [0, 1]");
   require(c.attention.dropout >= 0 && c.attention.dropout < 1, "config: attention.dropout must be in [0, 1)");
@@ -196,7 +204,8 @@ json PolicyConfig::to_json() const {
                {{"train_steps", diffusion.train_steps},
                 {"beta_schedule", diffusion.beta_schedule},
                 {"clip_sample", diffusion.clip_sample},
-                {"ddim_steps", diffusion.ddim_steps}}},
+                {"ddim_steps", diffusion.ddim_steps},
+                {"ddim_eta", diffusion.ddim_eta}}},
               {"loss",
                {{"w_diff", loss.w_diff},
                 {"w_kp", loss.w_kp},

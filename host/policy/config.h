@@ -33,6 +33,7 @@ struct DiffusionConfig {
   std::string beta_schedule = "squaredcos_cap_v2";
   bool clip_sample = true;
   int ddim_steps = 8;
+  double ddim_eta = 0;  // DDIM's eta: 0 deterministic (default), 1 = DDPM-sized noise per step
 };
 
 struct LossConfig {

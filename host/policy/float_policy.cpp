@@ -33,7 +33,8 @@ void FloatPolicy::init(const Checkpoint& ckpt) {
   model_->set_training(false);
   schedule_ = diffusion::NoiseSchedule::make(cfg.diffusion.train_steps, cfg.diffusion.beta_schedule);
   const int steps = opt_.ddim_steps > 0 ? opt_.ddim_steps : cfg.diffusion.ddim_steps;
-  ddim_ = std::make_unique<diffusion::DdimSampler>(schedule_, steps, cfg.diffusion.clip_sample);
+  const double eta = opt_.ddim_eta >= 0 ? opt_.ddim_eta : cfg.diffusion.ddim_eta;
+  ddim_ = std::make_unique<diffusion::DdimSampler>(schedule_, steps, cfg.diffusion.clip_sample, eta);
   ddpm_ = std::make_unique<diffusion::DdpmSampler>(schedule_, cfg.diffusion.clip_sample);
   cond_.resize(model_->cond_dim());
 }
@@ -117,7 +118,10 @@ PolicyAction FloatPolicy::sample(uint64_t noise_seed) {
     const auto& ts = ddim_->timesteps();
     for (size_t k = 0; k < ts.size(); ++k) {
       model_->predict_eps(x_.data(), ts[k], cond_.data(), eps_.data());
-      ddim_->step(static_cast<int>(k), eps_.data(), x_.data(), n);
+      const bool noisy = ddim_->needs_noise(static_cast<int>(k));
+      if (noisy)
+        for (float& v : z_) v = static_cast<float>(rng.normal());
+      ddim_->step(static_cast<int>(k), eps_.data(), x_.data(), n, noisy ? z_.data() : nullptr);
     }
   } else {
     for (int t = cfg.diffusion.train_steps - 1; t >= 0; --t) {

@@ -47,6 +47,7 @@ struct FloatPolicyOptions {
   bool use_ema = true;              // false: the raw (non-averaged) weights
   SamplerKind sampler = SamplerKind::kDdim;
   int ddim_steps = 0;               // 0 = config.diffusion.ddim_steps
+  double ddim_eta = -1;             // < 0 = config.diffusion.ddim_eta
 };
 
 class FloatPolicy {

@@ -572,10 +572,13 @@ SampleTrace IntReference::sample(const std::vector<int8_t>& mg, uint64_t seed) c
   std::vector<int16_t> x = tr.x_init;
   for (int k = 0; k < d.ddim_steps; ++k) {
     const std::vector<int16_t> eps = unet(x, k, G);
-    const int64_t A = co[4 * k], B = co[4 * k + 1], Cc = co[4 * k + 2], D = co[4 * k + 3];
+    const int64_t* c = &co[static_cast<size_t>(fmt::kDdimCoeffs) * k];
+    const int64_t A = c[0], B = c[1], Cc = c[2], D = c[3], S = c[4];
+    std::vector<int16_t> z(n, 0);
+    if (S != 0) gaussian_fill_q12(z.data(), n, seed, fmt::kNoiseStream, (static_cast<uint64_t>(k) + 1) * n);
     for (size_t i = 0; i < n; ++i) {
       const int64_t x0 = std::clamp<int64_t>(rounding_divide_by_pot64(A * x[i] - B * eps[i], 32), -4096, 4096);
-      x[i] = sat16(rounding_divide_by_pot64(Cc * x0 + D * eps[i], 32));
+      x[i] = sat16(rounding_divide_by_pot64(Cc * x0 + D * eps[i] + S * z[i], 32));
     }
     tr.eps.push_back(eps);
     tr.x.push_back(x);

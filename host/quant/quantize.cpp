@@ -772,24 +772,32 @@ std::vector<float> FloatGraph::unet(const std::vector<float>& xin, int k, const 
 std::vector<float> FloatGraph::sample(const std::vector<float>& mg, uint64_t seed, std::vector<std::vector<float>>* trace) {
   const fmt::Dims& d = d_;
   const policy::PolicyConfig& cfg = net_.config();
+  // eta from the checkpoint's config (dpga export --ddim-eta sets it): the blob's S coefficients.
   const diffusion::DdimSampler s(diffusion::NoiseSchedule::make(cfg.diffusion.train_steps, cfg.diffusion.beta_schedule),
-                                 cfg.diffusion.ddim_steps, cfg.diffusion.clip_sample);
+                                 cfg.diffusion.ddim_steps, cfg.diffusion.clip_sample, cfg.diffusion.ddim_eta);
   const size_t n = static_cast<size_t>(d.action_horizon) * d.action_dim;
   std::vector<int16_t> q(n);
   gaussian_fill_q12(q.data(), n, seed, fmt::kNoiseStream, 0);
   std::vector<float> x(n);
   for (size_t i = 0; i < n; ++i) x[i] = q[i] / 4096.0f;
+  std::vector<float> z(n);
   for (int k = 0; k < d.ddim_steps; ++k) {
     const std::vector<float> eps = unet(x, k, mg);
     if (trace) trace->push_back(eps);
-    s.step(k, eps.data(), x.data(), static_cast<int>(n));
+    const bool noisy = s.needs_noise(k);
+    if (noisy) {  // the target's noise for this step (model_format.h), so both see the same z
+      gaussian_fill_q12(q.data(), n, seed, fmt::kNoiseStream, (static_cast<uint64_t>(k) + 1) * n);
+      for (size_t i = 0; i < n; ++i) z[i] = q[i] / 4096.0f;
+    }
+    s.step(k, eps.data(), x.data(), static_cast<int>(n), noisy ? z.data() : nullptr);
   }
   if (emit) {
     auto& T = emit->at(section_id(fmt::kGlobal, fmt::glob::kDdim, fmt::kTable));
     for (int k = 0; k < d.ddim_steps; ++k) {
       const diffusion::DdimStepCoeffs& c = s.steps()[k];
-      const double v[4] = {c.inv_sqrt_ab, c.sqrt_1mab_over_sab, c.sqrt_ab_prev, c.sqrt_1mab_prev};
-      for (int j = 0; j < 4; ++j) T[4 * k + j] = round_clamp(v[j] * 4294967296.0, -(int64_t{1} << 46) + 1, (int64_t{1} << 46) - 1);
+      const double v[fmt::kDdimCoeffs] = {c.inv_sqrt_ab, c.sqrt_1mab_over_sab, c.sqrt_ab_prev, c.dir_eps, c.sigma};
+      for (int j = 0; j < fmt::kDdimCoeffs; ++j)
+        T[fmt::kDdimCoeffs * k + j] = round_clamp(v[j] * 4294967296.0, -(int64_t{1} << 46) + 1, (int64_t{1} << 46) - 1);
     }
   }
   return x;

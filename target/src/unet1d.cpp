@@ -161,8 +161,19 @@ void ddim_sample(const Model& m, uint64_t seed, int16_t* eps_trace) {
   for (int32_t k = 0; k < d.ddim_steps; ++k) {
     unet(m, plan, k);
     if (eps_trace != nullptr) memcpy(eps_trace + k * n, eps, sizeof(int16_t) * size_t(n));
-    const int64_t* c = coef + 4 * k;
-    kernels::ddim_step_s16(x, eps, n, c[0], c[1], c[2], c[3], x);
+    const int64_t* c = coef + fmt::kDdimCoeffs * k;
+    if (c[4] == 0) {
+      kernels::ddim_step_s16(x, eps, nullptr, n, c[0], c[1], c[2], c[3], 0, x);
+      continue;
+    }
+    // eta > 0: the step's noise continues the initial noise's stream (model_format.h), drawn in
+    // chunks so it needs no arena.
+    int16_t z[32];
+    for (int32_t i0 = 0; i0 < n; i0 += 32) {
+      const int32_t len = n - i0 < 32 ? n - i0 : 32;
+      gaussian_fill_q12(z, size_t(len), seed, fmt::kNoiseStream, uint64_t(k + 1) * uint64_t(n) + uint64_t(i0));
+      kernels::ddim_step_s16(x + i0, eps + i0, z, len, c[0], c[1], c[2], c[3], c[4], x + i0);
+    }
   }
 }
 

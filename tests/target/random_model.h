@@ -115,11 +115,13 @@ inline uint32_t build_random_blob(const fmt::Dims& d, uint64_t seed, uint8_t* ou
     const int32_t zp_small = 6;
     if (comp == fmt::kGlobal) {
       if (layer == fmt::glob::kDdim) {
-        for (uint32_t k = 0; k < n / 4; ++k) {
+        for (uint32_t k = 0; k < n / fmt::kDdimCoeffs; ++k) {
           const int64_t one = int64_t(1) << 32;
-          const int64_t c[4] = {one + int64_t(rng.next()), int64_t(rng.next()) * 2, one / 2 + int64_t(rng.next() >> 1),
-                                int64_t(rng.next() >> 1)};
-          for (int j = 0; j < 4; ++j) le::write_u64(p + 8 * (4 * k + j), uint64_t(c[j]));
+          // Odd steps get a noise coefficient (eta > 0), even ones none, so both paths run.
+          const int64_t c[fmt::kDdimCoeffs] = {one + int64_t(rng.next()), int64_t(rng.next()) * 2,
+                                               one / 2 + int64_t(rng.next() >> 1), int64_t(rng.next() >> 1),
+                                               k % 2 == 1 ? int64_t(rng.next() >> 2) : 0};
+          for (int j = 0; j < fmt::kDdimCoeffs; ++j) le::write_u64(p + 8 * (fmt::kDdimCoeffs * k + j), uint64_t(c[j]));
         }
       } else if (layer == fmt::glob::kNormalizer) {
         for (uint32_t i = 0; i < n; ++i)

@@ -761,12 +761,25 @@ void test_graph_ops() {
   gaussian_fill_q12(x, 16 * 7, 7, 9);
   gaussian_fill_q12(eps, 16 * 7, 8, 9);
   const int64_t A = int64_t{3} << 33, B = int64_t{5} << 32, C = int64_t{1} << 31, D = int64_t{3} << 30;
-  ddim_step_s16(x, eps, 16 * 7, A, B, C, D, xn);
+  ddim_step_s16(x, eps, nullptr, 16 * 7, A, B, C, D, 0, xn);
   for (int32_t i = 0; i < 16 * 7; ++i) {
     int64_t x0 = rhaz64(A * x[i] - B * eps[i], 32);
     x0 = x0 < -4096 ? -4096 : (x0 > 4096 ? 4096 : x0);
     mismatches += xn[i] != sat16(rhaz64(C * x0 + D * eps[i], 32));
   }
+  // With noise (eta > 0): S z enters before the one rounding.
+  static int16_t zn[16 * 7], xz[16 * 7];
+  gaussian_fill_q12(zn, 16 * 7, 9, 9);
+  const int64_t S = int64_t{7} << 29;
+  ddim_step_s16(x, eps, zn, 16 * 7, A, B, C, D, S, xz);
+  int changed = 0;
+  for (int32_t i = 0; i < 16 * 7; ++i) {
+    int64_t x0 = rhaz64(A * x[i] - B * eps[i], 32);
+    x0 = x0 < -4096 ? -4096 : (x0 > 4096 ? 4096 : x0);
+    mismatches += xz[i] != sat16(rhaz64(C * x0 + D * eps[i] + S * zn[i], 32));
+    changed += xz[i] != xn[i];
+  }
+  DPGA_CHECK(changed > 16 * 7 / 2);
   const int32_t amid[7] = {0, 1, -2, 3, 100000, -100000, 7}, ahalf[7] = {65536, 32768, 1, 99999, 5, -65536, 2 << 20};
   actions_q16(xn, 16, 7, amid, ahalf, act);
   for (int32_t t = 0; t < 16; ++t)

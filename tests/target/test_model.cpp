@@ -97,7 +97,7 @@ void test_loader_statuses() {
     return model_init(&m, g_copy, blob_size, g_arena, arena);
   };
   DPGA_CHECK_EQ(edited(fmt::off::kMagic, 0x41475045u, false), kErrBlobBadMagic);
-  DPGA_CHECK_EQ(edited(fmt::off::kVersion, 2, false), kErrBlobBadVersion);
+  DPGA_CHECK_EQ(edited(fmt::off::kVersion, fmt::kVersion + 1, false), kErrBlobBadVersion);
   DPGA_CHECK_EQ(edited(blob_size - 4, le::read_u32(g_blob + blob_size - 4) ^ 1u, false), kErrBlobCrcMismatch);
   DPGA_CHECK_EQ(edited(fmt::off::kHeaderBytes, 1025, true), kErrBlobMalformed);
   DPGA_CHECK_EQ(edited(fmt::off::kArenaBytes, arena - 16, true), kErrBlobMalformed);
@@ -270,7 +270,7 @@ void test_conversions() {
   DPGA_CHECK_EQ(unit_to_pixel_q16(0, 97), 48 << 16);
 }
 
-constexpr uint32_t kModelHash = 0x66ae0d09u;  // x86-64: build/tm-host/tests/target/target_test_model --print
+constexpr uint32_t kModelHash = 0xd5fbc3d9u;  // x86-64: build/tm-host/tests/target/target_test_model --print
 
 }  // namespace
 

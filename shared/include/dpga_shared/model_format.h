@@ -17,7 +17,7 @@ namespace dpga {
 namespace fmt {
 
 constexpr uint32_t kMagic = 0x41475044u;  // "DPGA" little-endian
-constexpr uint32_t kVersion = 1;
+constexpr uint32_t kVersion = 2;  // 2: DDIM steps carry a noise coefficient (eta > 0)
 constexpr uint32_t kHeaderBytes = 1024;   // fixed header, section table follows at this offset
 constexpr uint32_t kAlign = 16;           // every section offset is a multiple of 16
 constexpr uint32_t kCrcStart = 16;        // CRC-32 covers bytes [16, blob_bytes)
@@ -29,6 +29,9 @@ constexpr int32_t kMaxStages = 4;
 constexpr int32_t kMaxBlocksPerStage = 4;
 constexpr int32_t kMaxUnetLevels = 4;
 constexpr int32_t kMaxDdimSteps = 16;
+// Per DDIM step, int64 Q32: A = 1/sqrt(ab_t), B = sqrt(1-ab_t)/sqrt(ab_t), C = sqrt(ab_prev),
+// D = sqrt(1 - ab_prev - sigma^2), S = sigma (0 for eta = 0); docs/model-format.md.
+constexpr int32_t kDdimCoeffs = 5;
 constexpr int32_t kMaxAttnLayers = 8;
 constexpr int32_t kNameBytes = 16;        // NUL-padded names
 constexpr int32_t kTaskNameBytes = 32;
@@ -369,7 +372,7 @@ void for_each_section(const Dims& d, Fn&& f) {
   lut8(kUnet, t + unet::kFinalMish);
   conv(kUnet, t + unet::kEpsConv, d.action_dim, d.action_dim * d0, false);
   // Globals.
-  f(section_id(kGlobal, glob::kDdim, kTable), kI64, uint32_t(4 * d.ddim_steps));
+  f(section_id(kGlobal, glob::kDdim, kTable), kI64, uint32_t(kDdimCoeffs * d.ddim_steps));
   f(section_id(kGlobal, glob::kNormalizer, kConst), kI32, uint32_t(d.state_dim));
   f(section_id(kGlobal, glob::kNormalizer, kExtra), kI32, uint32_t(d.state_dim));
   f(section_id(kGlobal, glob::kNormalizer, kExtra2), kI32, uint32_t(d.action_dim));
@@ -424,7 +427,9 @@ inline uint32_t arena_bytes(const Dims& d) {
 }
 
 // Noise: the initial DDIM sample x_T [Ta][Da] (Q12) is gaussian_fill_q12(x, Ta * Da, seed,
-// kNoiseStream, 0) with the caller's 64-bit seed.
+// kNoiseStream, 0) with the caller's 64-bit seed; DDIM step k (0 = first) with a noise coefficient
+// S_k != 0 draws its z [Ta][Da] as gaussian_fill_q12(z, Ta * Da, seed, kNoiseStream, (k + 1) Ta Da),
+// i.e. the same stream continued.
 constexpr uint32_t kNoiseStream = 0x44444D31u;  // "1MDD"
 
 }  // namespace fmt

@@ -385,11 +385,12 @@ void convert_q16_s8(const int32_t* v, int32_t count, int32_t multiplier, int32_t
 // n[i] = sat32(rdbp64((int64(s[i]) - mid[i]) * inv_half[i], 16)) (normalise to [-1, 1] in Q16).
 void normalize_q16(const int32_t* s, const int32_t* mid, const int32_t* inv_half, int32_t count, int32_t* out);
 
-// One DDIM step (eta 0, clip) on the Q12 sample, in place allowed (x == out):
-// x0 = clamp(rdbp64(A x - B eps, 32), -4096, 4096), out = sat16(rdbp64(C x0 + D eps, 32)),
-// coefficients int64 Q32 with |c| < 2^46 (model-format.md section 3.5).
-void ddim_step_s16(const int16_t* x, const int16_t* eps, int32_t count, int64_t a, int64_t b, int64_t c, int64_t d,
-                   int16_t* out);
+// One DDIM step (clip) on the Q12 sample, in place allowed (x == out):
+// x0 = clamp(rdbp64(A x - B eps, 32), -4096, 4096), out = sat16(rdbp64(C x0 + D eps + S z, 32)),
+// z the step's Q12 Gaussian noise (null when S = 0, i.e. eta = 0), coefficients int64 Q32 with
+// |c| < 2^46 (model-format.md section 3.5).
+void ddim_step_s16(const int16_t* x, const int16_t* eps, const int16_t* z, int32_t count, int64_t a, int64_t b,
+                   int64_t c, int64_t d, int64_t s, int16_t* out);
 
 // Actions from the final sample: a[t][i] = sat32(amid[i] + rdbp64(x[t][i] * ahalf[i], 12)), Q16.
 void actions_q16(const int16_t* x, int32_t steps, int32_t dims, const int32_t* amid, const int32_t* ahalf,

@@ -136,12 +136,14 @@ void normalize_q16(const int32_t* s, const int32_t* mid, const int32_t* inv_half
         fx::rounding_divide_by_pot64((static_cast<int64_t>(s[i]) - mid[i]) * inv_half[i], 16));
 }
 
-void ddim_step_s16(const int16_t* x, const int16_t* eps, int32_t count, int64_t a, int64_t b, int64_t c, int64_t d,
-                   int16_t* out) {
+void ddim_step_s16(const int16_t* x, const int16_t* eps, const int16_t* z, int32_t count, int64_t a, int64_t b,
+                   int64_t c, int64_t d, int64_t s, int16_t* out) {
   for (int32_t i = 0; i < count; ++i) {
     int64_t x0 = fx::rounding_divide_by_pot64(a * x[i] - b * eps[i], 32);
     x0 = x0 < -4096 ? -4096 : (x0 > 4096 ? 4096 : x0);  // clip_sample to [-1, 1] in Q12
-    const int64_t next = fx::rounding_divide_by_pot64(c * x0 + d * eps[i], 32);
+    // |c x0|, |d eps|, |s z| < 2^61 each: the sum fits int64.
+    const int64_t noise = z != nullptr ? s * z[i] : 0;
+    const int64_t next = fx::rounding_divide_by_pot64(c * x0 + d * eps[i] + noise, 32);
     out[i] = fx::saturate_to_int16(fx::saturate_to_int32(next));
   }
 }

@@ -48,6 +48,34 @@ TEST(Ddim, ExactEpsilonRecoversTheDataPoint) {
   for (int i = 0; i < n; ++i) EXPECT_NEAR(x[i], x0[i], 1e-5) << i;
 }
 
+// eta = 0 is deterministic; eta = 1 over every training step has DDPM's posterior (fixed_small)
+// variance; the last step never adds noise; a noisy step without noise is an error.
+TEST(Ddim, EtaSetsThePosteriorNoise) {
+  NoiseSchedule s = NoiseSchedule::make(100, "squaredcos_cap_v2");
+  DdimSampler d0(s, 8, true, 0.0);
+  for (const auto& c : d0.steps()) {
+    EXPECT_EQ(c.sigma, 0.0);
+    EXPECT_NEAR(c.dir_eps, std::sqrt(1 - c.sqrt_ab_prev * c.sqrt_ab_prev), 1e-12);
+  }
+  DdimSampler full(s, 100, true, 1.0);
+  for (int k = 0; k + 1 < 100; ++k) {
+    const int t = full.steps()[k].t;
+    const double ab = s.alphas_cumprod[t], abp = s.alphas_cumprod[t - 1], beta = 1 - ab / abp;
+    EXPECT_NEAR(full.steps()[k].sigma * full.steps()[k].sigma, (1 - abp) / (1 - ab) * beta, 1e-12) << t;
+    EXPECT_TRUE(full.needs_noise(k));
+  }
+  DdimSampler d1(s, 8, true, 1.0);
+  EXPECT_EQ(d1.steps().back().sigma, 0.0);
+  EXPECT_FALSE(d1.needs_noise(7));
+  std::vector<float> x(4, 0.5f), eps(4, 0.1f), z(4, 1.0f);
+  EXPECT_THROW(d1.step(0, eps.data(), x.data(), 4), dpga::Error);
+  std::vector<float> xa = x, xb = x;
+  d1.step(0, eps.data(), xa.data(), 4, z.data());
+  d0.step(0, eps.data(), xb.data(), 4);
+  EXPECT_NE(xa[0], xb[0]);
+  EXPECT_THROW(DdimSampler(s, 8, true, 1.5), dpga::Error);
+}
+
 TEST(Ddpm, ExactEpsilonWithoutNoiseRecoversTheDataPoint) {
   NoiseSchedule s = NoiseSchedule::make(100, "squaredcos_cap_v2");
   DdpmSampler p(s);
