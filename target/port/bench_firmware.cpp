@@ -46,6 +46,80 @@ void print_u64(uint64_t v) {
   dpga_port_write(buf + 21 - n, static_cast<size_t>(n));
 }
 
+#if defined(DPGA_BENCH_PROFILE) && defined(__arm__) && !defined(__linux__)
+// Profile build (-finstrument-functions -DDPGA_BENCH_PROFILE, see docs/target.md section 4):
+// exclusive SysTick ticks per instrumented function during one policy step, attributed on a
+// shadow call stack (the hooks' own cost lands in the caller). Addresses go through addr2line.
+namespace profile {
+constexpr int32_t kSlots = 512, kDepth = 64;
+struct Slot { uintptr_t fn; uint64_t ticks; uint32_t calls; };
+Slot g_slots[kSlots];
+uintptr_t g_stack[kDepth];
+int32_t g_depth = 0;
+bool g_on = false;
+uint32_t g_last = 0;
+volatile uint32_t* const kSystCvr = reinterpret_cast<volatile uint32_t*>(0xE000E018u);
+
+__attribute__((no_instrument_function)) Slot* slot_of(uintptr_t fn) {
+  uint32_t h = (static_cast<uint32_t>(fn) >> 1) * 2654435761u;
+  for (int32_t i = 0; i < kSlots; ++i) {
+    Slot* s = &g_slots[(h + static_cast<uint32_t>(i)) % kSlots];
+    if (s->fn == fn || s->fn == 0) { s->fn = fn; return s; }
+  }
+  return &g_slots[0];
+}
+// Ticks since the last event go to the function on top of the stack.
+__attribute__((no_instrument_function)) void charge() {
+  const uint32_t now = *kSystCvr & 0xFFFFFFu;  // counts down
+  const uint32_t dt = (g_last - now) & 0xFFFFFFu;
+  g_last = now;
+  if (g_depth > 0) slot_of(g_stack[g_depth - 1])->ticks += dt;
+}
+__attribute__((no_instrument_function)) void start() {
+  g_depth = 0;
+  g_last = *kSystCvr & 0xFFFFFFu;
+  g_on = true;
+}
+}  // namespace profile
+}  // namespace
+
+extern "C" __attribute__((no_instrument_function)) void __cyg_profile_func_enter(void* fn, void*) {
+  if (!profile::g_on) return;
+  profile::charge();
+  if (profile::g_depth < profile::kDepth) profile::g_stack[profile::g_depth] = reinterpret_cast<uintptr_t>(fn);
+  ++profile::g_depth;
+  profile::slot_of(reinterpret_cast<uintptr_t>(fn))->calls += 1;
+}
+extern "C" __attribute__((no_instrument_function)) void __cyg_profile_func_exit(void*, void*) {
+  if (!profile::g_on) return;
+  profile::charge();
+  if (profile::g_depth > 0) --profile::g_depth;
+}
+
+namespace {
+namespace profile {
+// One line per function: "prof <label> 0x<address> calls <n> instructions <count>"; clears the table.
+void dump(const char* label, uint64_t milli_ipt) {
+  g_on = false;
+  for (int32_t i = 0; i < kSlots; ++i) {
+    if (g_slots[i].fn == 0) continue;
+    char hex[11] = "0x";
+    for (int k = 0; k < 8; ++k) hex[2 + k] = "0123456789abcdef"[(g_slots[i].fn >> (28 - 4 * k)) & 15u];
+    print("prof ");
+    print(label);
+    print(" ");
+    dpga_port_write(hex, 10);
+    print(" calls ");
+    print_u64(g_slots[i].calls);
+    print(" instructions ");
+    print_u64(g_slots[i].ticks * milli_ipt / 1000u);
+    print("\n");
+    g_slots[i] = Slot{0, 0, 0};
+  }
+}
+}  // namespace profile
+#endif
+
 #if defined(__arm__) && !defined(__linux__)
 // 2 instructions per iteration (subs + bne), so 2 * n instructions in total.
 __attribute__((noinline)) void known_loop(uint32_t n) {
@@ -154,18 +228,30 @@ int main() {
   dpga::PolicyOutput out{};
   out.actions = actions;
   for (int32_t step = 0; step < 2; ++step) {
+#if defined(DPGA_BENCH_PROFILE) && defined(__arm__) && !defined(__linux__)
+    if (step == 1) profile::start();
+#endif
     t0 = dpga_port_ticks();
     dpga::policy_step(&policy, dpga::PolicyInput{frames, state, 7u + uint64_t(step)}, &out);
     report(step == 0 ? "policy_step m7 (first after reset)" : "policy_step m7", dpga_port_ticks() - t0, milli_ipt);
   }
+#if defined(DPGA_BENCH_PROFILE) && defined(__arm__) && !defined(__linux__)
+  profile::dump("policy_step", milli_ipt);
+#endif
 
   // The step's stages on the state the last step left (the same work policy_step does for them):
   // the encoder on one frame, the FiLM accumulators, 8 DDIM steps over the U-Net.
   int8_t f[2 * 64];
   int32_t p[2 * 2];
+#if defined(DPGA_BENCH_PROFILE) && defined(__arm__) && !defined(__linux__)
+  profile::start();
+#endif
   t0 = dpga_port_ticks();
   dpga::detail::encode_camera(model, 0, g_rgb, f, p);
   report("  stage: encoder (backbone + transformer + head)", dpga_port_ticks() - t0, milli_ipt);
+#if defined(DPGA_BENCH_PROFILE) && defined(__arm__) && !defined(__linux__)
+  profile::dump("encoder", milli_ipt);
+#endif
   t0 = dpga_port_ticks();
   dpga::detail::film_accumulate(model);
   report("  stage: FiLM accumulators", dpga_port_ticks() - t0, milli_ipt);

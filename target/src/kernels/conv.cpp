@@ -20,14 +20,15 @@ namespace {
 // Same integer sums as the reference loop in conv2d_s8 (test_kernels checks both against naive
 // loops on every architecture).
 
-// Writes one output's words of the interleaved layout ({x02, x13} at dst[4g], dst[4g + 1]) for
-// `groups` groups of 4 channels of the pixel at px, or zeros where px is null (padding).
-inline void pixel_pairs(const int8_t* px, uint32_t zp_pair, int32_t groups, uint32_t* dst) {
+// Writes one output's words of the interleaved layout ({x02, x13} at dst[0], dst[1], then
+// every `step` words: 4 for the 2x2 loop's two outputs, 12 for the 6x1 loop's six) for `groups`
+// groups of 4 channels of the pixel at px, or zeros where px is null (padding).
+inline void pixel_pairs(const int8_t* px, uint32_t zp_pair, int32_t groups, uint32_t* dst, int32_t step = 4) {
   if (px == nullptr) {
-    for (int32_t g = 0; g < groups; ++g, dst += 4) dst[0] = dst[1] = 0;
+    for (int32_t g = 0; g < groups; ++g, dst += step) dst[0] = dst[1] = 0;
     return;
   }
-  for (int32_t g = 0; g < groups; ++g, dst += 4, px += 4) {
+  for (int32_t g = 0; g < groups; ++g, dst += step, px += 4) {
     uint32_t v;
     memcpy(&v, px, 4);
     dst[0] = __ssub16(__sxtb16(v), zp_pair);
@@ -92,62 +93,103 @@ struct OutStage {
 
 // in_c % 4 == 0 (every m7 layer but the stem): each group of 4 taps is 4 channels of one pixel,
 // so the patches go straight from the input words into interleaved SMLAD pairs (no byte patch),
-// and taps that are padding for both outputs of a pair are not computed at all: kernel rows
-// outside the image for both, and for 1-row kernels (conv1d) also the columns.
-constexpr int32_t kMaxC4Taps = 1280;  // the largest m7 U-Net conv: 256 channels x 5 taps
+// and taps that are padding for every output of a block are not computed at all: kernel rows
+// outside the image, and for 1-row kernels (conv1d) also the columns. Rows of at least 6
+// outputs go 6 at a time through the 6x1 loop (one weight word for six outputs), the rest of a
+// row, and outputs of rows narrower than 6, in pairs through the 2x2 loop.
+constexpr int32_t kMaxC4Taps = 1280;   // the largest m7 U-Net conv: 256 channels x 5 taps
+constexpr int32_t kBlock = 6;          // outputs of the 6x1 loop
+constexpr int32_t kMaxBlockTaps = 640;  // 6x1 blocks up to 640 taps (the encoder's largest: 576)
+// Words of the interleaved pairs: one per tap for two outputs, three per tap for six.
+constexpr int32_t kC4Words = kMaxC4Taps > 3 * kMaxBlockTaps ? kMaxC4Taps : 3 * kMaxBlockTaps;
+constexpr int32_t kMaxScaledChannels = 256;
 
-void conv2d_s8_c4(const int8_t* in, int32_t in_zero_point, const Conv2dDims& d, const int8_t* weights,
-                  const int32_t* bias, const Requant& rq, int8_t* out) {
-  uint32_t ab[kMaxC4Taps];  // two outputs' pairs: taps words
-  const OutStage os(rq);
-  const uint32_t zp_pair = (static_cast<uint32_t>(in_zero_point) & 0xFFFFu) | (static_cast<uint32_t>(in_zero_point) << 16);
-  const int32_t groups_per_pixel = d.in_c >> 2, w_taps = d.k_h * d.k_w * d.in_c;
-  const int32_t outputs = d.out_h * d.out_w;
-  // The channels' rescales once per call instead of once per output pair.
-  constexpr int32_t kMaxScaledChannels = 256;
-  detail::Rescale scales[kMaxScaledChannels];
-  bool short_pairs[kMaxScaledChannels / 2];
-  const bool scaled = d.out_c <= kMaxScaledChannels;
-  for (int32_t c = 0; scaled && c < d.out_c; ++c) scales[c] = os.rescale_of(c);
-  for (int32_t c = 0; scaled && c + 2 <= d.out_c; c += 2) short_pairs[c / 2] = os.short_form(scales[c], scales[c + 1]);
-  for (int32_t pos = 0; pos < outputs; pos += 2) {
-    const bool single = pos + 1 == outputs;  // odd last output: computed as a pair with itself
-    const int32_t oya = pos / d.out_w, oxa = pos % d.out_w;
-    const int32_t oyb = single ? oya : (pos + 1) / d.out_w, oxb = single ? oxa : (pos + 1) % d.out_w;
-    int32_t ya_lo, ya_hi, yb_lo, yb_hi;
-    valid_taps(oya, d.stride_h, d.pad_top, d.k_h, d.in_h, &ya_lo, &ya_hi);
-    valid_taps(oyb, d.stride_h, d.pad_top, d.k_h, d.in_h, &yb_lo, &yb_hi);
-    const int32_t ky0 = ya_lo < yb_lo ? ya_lo : yb_lo, ky1 = ya_hi > yb_hi ? ya_hi : yb_hi;
-    int32_t kx0 = 0, kx1 = d.k_w;
-    if (d.k_h == 1) {  // one kernel row: trimmed columns keep the weights contiguous
-      int32_t xa_lo, xa_hi, xb_lo, xb_hi;
-      valid_taps(oxa, d.stride_w, d.pad_left, d.k_w, d.in_w, &xa_lo, &xa_hi);
-      valid_taps(oxb, d.stride_w, d.pad_left, d.k_w, d.in_w, &xb_lo, &xb_hi);
-      kx0 = xa_lo < xb_lo ? xa_lo : xb_lo;
-      kx1 = xa_hi > xb_hi ? xa_hi : xb_hi;
+struct C4Conv {
+  const int8_t* in;
+  const Conv2dDims& d;
+  const int8_t* weights;
+  const int32_t* bias;
+  const OutStage& os;
+  uint32_t zp_pair;
+  int32_t groups_per_pixel, w_taps;
+  const detail::Rescale* scales;  // per channel, or null past kMaxScaledChannels
+  const bool* short_pairs;        // per channel pair
+  const bool* short_channels;     // per channel
+  int8_t* out;
+
+  // The union of the valid kernel rows [ky0, ky1) and columns [kx0, kx1) of a block's first and
+  // last outputs, which covers those between them (columns trimmed only for 1-row kernels, which
+  // keeps the weights contiguous); taps invalid for one output of the block read as zeros.
+  void tap_range(int32_t oy_first, int32_t oy_last, int32_t ox_first, int32_t ox_last, int32_t* ky0, int32_t* ky1,
+                 int32_t* kx0, int32_t* kx1) const {
+    int32_t lo, hi, lo2, hi2;
+    valid_taps(oy_first, d.stride_h, d.pad_top, d.k_h, d.in_h, &lo, &hi);
+    valid_taps(oy_last, d.stride_h, d.pad_top, d.k_h, d.in_h, &lo2, &hi2);
+    *ky0 = lo < lo2 ? lo : lo2;
+    *ky1 = hi > hi2 ? hi : hi2;
+    *kx0 = 0;
+    *kx1 = d.k_w;
+    if (d.k_h == 1) {
+      valid_taps(ox_first, d.stride_w, d.pad_left, d.k_w, d.in_w, &lo, &hi);
+      valid_taps(ox_last, d.stride_w, d.pad_left, d.k_w, d.in_w, &lo2, &hi2);
+      *kx0 = lo < lo2 ? lo : lo2;
+      *kx1 = hi > hi2 ? hi : hi2;
     }
+  }
+  const int8_t* pixel(int32_t oy, int32_t ox, int32_t ky, int32_t kx) const {
+    const int32_t iy = oy * d.stride_h - d.pad_top + ky, ix = ox * d.stride_w - d.pad_left + kx;
+    return iy >= 0 && iy < d.in_h && ix >= 0 && ix < d.in_w ? in + (iy * d.in_w + ix) * d.in_c : nullptr;
+  }
+
+  // Outputs (oy, ox .. ox + 5) through the 6x1 loop.
+  void block6(int32_t oy, int32_t ox, uint32_t* ab) const {
+    int32_t ky0, ky1, kx0, kx1;
+    tap_range(oy, oy, ox, ox + kBlock - 1, &ky0, &ky1, &kx0, &kx1);
     int32_t groups = 0;
     for (int32_t ky = ky0; ky < ky1; ++ky)
-      for (int32_t kx = kx0; kx < kx1; ++kx) {
-        const int32_t iya = oya * d.stride_h - d.pad_top + ky, ixa = oxa * d.stride_w - d.pad_left + kx;
-        const int32_t iyb = oyb * d.stride_h - d.pad_top + ky, ixb = oxb * d.stride_w - d.pad_left + kx;
-        const bool ina = iya >= 0 && iya < d.in_h && ixa >= 0 && ixa < d.in_w;
-        const bool inb = iyb >= 0 && iyb < d.in_h && ixb >= 0 && ixb < d.in_w;
+      for (int32_t kx = kx0; kx < kx1; ++kx, groups += groups_per_pixel)
+        for (int32_t j = 0; j < kBlock; ++j)
+          pixel_pairs(pixel(oy, ox + j, ky, kx), zp_pair, groups_per_pixel, ab + 12 * groups + 2 * j, 12);
+    const int8_t* w0 = weights + (ky0 * d.k_w + kx0) * d.in_c;
+    int8_t* o = out_row(oy) + ox * d.out_c;
+    for (int32_t oc = 0; oc < d.out_c; ++oc, ++o) {
+      int32_t acc[kBlock];
+      const int32_t b = bias != nullptr ? bias[oc] : 0;
+      for (int32_t j = 0; j < kBlock; ++j) acc[j] = b;
+      detail::dot6x1_groups(ab, groups, w0 + oc * w_taps, acc);
+      const detail::Rescale& r = scales[oc];
+      if (short_channels[oc]) {
+        for (int32_t j = 0; j < kBlock; ++j)
+          o[j * d.out_c] =
+              static_cast<int8_t>(detail::add_zero_point_sat8(detail::rescale_plain(r, acc[j]), os.zero_point));
+      } else {
+        for (int32_t j = 0; j < kBlock; ++j) o[j * d.out_c] = os.s8(acc[j], r);
+      }
+    }
+  }
+
+  // Outputs pos_a and pos_b (row-major indices; pos_b = pos_a when single) through the 2x2 loop.
+  void pair(int32_t pos_a, int32_t pos_b, bool single, uint32_t* ab) const {
+    const int32_t oya = pos_a / d.out_w, oxa = pos_a % d.out_w, oyb = pos_b / d.out_w, oxb = pos_b % d.out_w;
+    int32_t ky0, ky1, kx0, kx1;
+    tap_range(oya, oyb, oxa, oxb, &ky0, &ky1, &kx0, &kx1);
+    int32_t groups = 0;
+    for (int32_t ky = ky0; ky < ky1; ++ky)
+      for (int32_t kx = kx0; kx < kx1; ++kx, groups += groups_per_pixel) {
         uint32_t* dst = ab + 4 * groups;
-        pixel_pairs(ina ? in + (iya * d.in_w + ixa) * d.in_c : nullptr, zp_pair, groups_per_pixel, dst);
-        pixel_pairs(inb ? in + (iyb * d.in_w + ixb) * d.in_c : nullptr, zp_pair, groups_per_pixel, dst + 2);
-        groups += groups_per_pixel;
+        pixel_pairs(pixel(oya, oxa, ky, kx), zp_pair, groups_per_pixel, dst);
+        pixel_pairs(pixel(oyb, oxb, ky, kx), zp_pair, groups_per_pixel, dst + 2);
       }
     const int8_t* w0 = weights + (ky0 * d.k_w + kx0) * d.in_c;
-    int8_t* oa = out + pos * d.out_c;
-    int8_t* ob = oa + d.out_c;
+    int8_t* oa = out + pos_a * d.out_c;
+    int8_t* ob = out + pos_b * d.out_c;
     int32_t oc = 0;
     for (; oc + 2 <= d.out_c; oc += 2) {
       int32_t acc[4];
       acc[0] = acc[2] = bias != nullptr ? bias[oc] : 0;
       acc[1] = acc[3] = bias != nullptr ? bias[oc + 1] : 0;
       detail::dot2x2_groups(ab, groups, w0 + oc * w_taps, w_taps, acc);
-      if (scaled) os.store_2x2(acc, scales[oc], scales[oc + 1], short_pairs[oc / 2], oc, single, oa, ob);
+      if (scales != nullptr) os.store_2x2(acc, scales[oc], scales[oc + 1], short_pairs[oc / 2], oc, single, oa, ob);
       else os.store_2x2(acc, oc, single, oa, ob);
     }
     if (oc < d.out_c) {  // odd last channel: one weight row against both patches
@@ -165,6 +207,52 @@ void conv2d_s8_c4(const int8_t* in, int32_t in_zero_point, const Conv2dDims& d, 
       const detail::Rescale r = os.rescale_of(oc);
       oa[oc] = os.s8(a, r);
       if (!single) ob[oc] = os.s8(b, r);
+    }
+  }
+
+  int8_t* out_row(int32_t oy) const { return out + oy * d.out_w * d.out_c; }
+};
+
+void conv2d_s8_c4(const int8_t* in, int32_t in_zero_point, const Conv2dDims& d, const int8_t* weights,
+                  const int32_t* bias, const Requant& rq, int8_t* out) {
+  uint32_t ab[kC4Words];  // the interleaved pairs of two outputs (2x2) or six (6x1)
+  const OutStage os(rq);
+  // The channels' rescales and output-stage forms once per call instead of once per block.
+  detail::Rescale scales[kMaxScaledChannels];
+  bool short_pairs[kMaxScaledChannels / 2], short_channels[kMaxScaledChannels];
+  const bool scaled = d.out_c <= kMaxScaledChannels;
+  for (int32_t c = 0; scaled && c < d.out_c; ++c) {
+    scales[c] = os.rescale_of(c);
+    short_channels[c] = os.short_form(scales[c], scales[c]);
+  }
+  for (int32_t c = 0; scaled && c + 2 <= d.out_c; c += 2) short_pairs[c / 2] = short_channels[c] && short_channels[c + 1];
+  const C4Conv cv{in,
+                  d,
+                  weights,
+                  bias,
+                  os,
+                  (static_cast<uint32_t>(in_zero_point) & 0xFFFFu) | (static_cast<uint32_t>(in_zero_point) << 16),
+                  d.in_c >> 2,
+                  d.k_h * d.k_w * d.in_c,
+                  scaled ? scales : nullptr,
+                  short_pairs,
+                  short_channels,
+                  out};
+  const int32_t outputs = d.out_h * d.out_w;
+  if (!scaled || d.out_w < kBlock || cv.w_taps > kMaxBlockTaps) {
+    for (int32_t pos = 0; pos < outputs; pos += 2) {  // pairs in row-major order, straddling rows
+      const bool single = pos + 1 == outputs;          // odd last output: a pair with itself
+      cv.pair(pos, single ? pos : pos + 1, single, ab);
+    }
+    return;
+  }
+  for (int32_t oy = 0; oy < d.out_h; ++oy) {
+    int32_t ox = 0;
+    for (; ox + kBlock <= d.out_w; ox += kBlock) cv.block6(oy, ox, ab);
+    for (; ox < d.out_w; ox += 2) {  // the row's last 1-5 outputs
+      const int32_t pos = oy * d.out_w + ox;
+      const bool single = ox + 1 == d.out_w;
+      cv.pair(pos, single ? pos : pos + 1, single, ab);
     }
   }
 }

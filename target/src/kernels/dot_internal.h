@@ -103,6 +103,48 @@ inline void dot2x2_groups(const uint32_t* ab, int32_t groups, const int8_t* w, i
 }
 #undef DPGA_KERNELS_DOT2X2_GROUP
 #undef DPGA_KERNELS_DOT2X2_OPERANDS
+
+// The 6x1 loop: six outputs' pairs interleaved in `ab` ({A02, A13, B02, B13, ..., F02, F13}
+// per group of 4 taps) against one channel's weights; acc = {A.w, ..., F.w}. One weight word
+// converted once serves six outputs: 21 instructions per 24 MACs (one LDR, 2 SXTB16, 6 LDRD,
+// 12 SMLAD) instead of the 2x2 loop's 16 per 16; 13 registers.
+#define DPGA_KERNELS_DOT6X1_OUTPUT(acc)           \
+  "ldrd %[x0], %[x1], [%[p]], #8\n\t"            \
+  "smlad %[" acc "], %[x0], %[t], %[" acc "]\n\t" \
+  "smlad %[" acc "], %[x1], %[q], %[" acc "]\n\t"
+#define DPGA_KERNELS_DOT6X1_GROUP                                                                       \
+  "ldr %[q], [%[wp]], #4\n\t"                                                                          \
+  "sxtb16 %[t], %[q]\n\t"                                                                              \
+  "sxtb16 %[q], %[q], ror #8\n\t" DPGA_KERNELS_DOT6X1_OUTPUT("a0") DPGA_KERNELS_DOT6X1_OUTPUT("a1")     \
+      DPGA_KERNELS_DOT6X1_OUTPUT("a2") DPGA_KERNELS_DOT6X1_OUTPUT("a3") DPGA_KERNELS_DOT6X1_OUTPUT("a4") \
+          DPGA_KERNELS_DOT6X1_OUTPUT("a5")
+#define DPGA_KERNELS_DOT6X1_OPERANDS                                                                        \
+  : [a0] "+r"(a0), [a1] "+r"(a1), [a2] "+r"(a2), [a3] "+r"(a3), [a4] "+r"(a4), [a5] "+r"(a5), [p] "+r"(p), \
+    [wp] "+r"(wp), [x0] "=&r"(x0), [x1] "=&r"(x1), [q] "=&r"(q), [t] "=&r"(t)                             \
+  : [end] "r"(end)                                                                                        \
+  : "cc", "memory"
+
+inline void dot6x1_groups(const uint32_t* ab, int32_t groups, const int8_t* w, int32_t acc[6]) {
+  int32_t a0 = acc[0], a1 = acc[1], a2 = acc[2], a3 = acc[3], a4 = acc[4], a5 = acc[5];
+  const uint32_t* p = ab;
+  const int8_t* wp = w;
+  const uint32_t* const end = ab + 12 * groups;
+  uint32_t x0, x1, q, t;
+  if ((groups & 1) != 0) __asm__ volatile(DPGA_KERNELS_DOT6X1_GROUP DPGA_KERNELS_DOT6X1_OPERANDS);
+  if (groups > 1)
+    __asm__ volatile("1:\n\t" DPGA_KERNELS_DOT6X1_GROUP DPGA_KERNELS_DOT6X1_GROUP
+                     "cmp %[p], %[end]\n\t"
+                     "bne 1b\n\t" DPGA_KERNELS_DOT6X1_OPERANDS);
+  acc[0] = a0;
+  acc[1] = a1;
+  acc[2] = a2;
+  acc[3] = a3;
+  acc[4] = a4;
+  acc[5] = a5;
+}
+#undef DPGA_KERNELS_DOT6X1_OUTPUT
+#undef DPGA_KERNELS_DOT6X1_GROUP
+#undef DPGA_KERNELS_DOT6X1_OPERANDS
 #endif
 
 }  // namespace detail
