@@ -129,6 +129,44 @@ void test_requantize_restated() {
   DPGA_CHECK_EQ(mismatches, 0);
 }
 
+// rescale_fast (SMMULR and the added-half rounding on Arm) against fx::requantize where it
+// applies: |acc| <= 2^30 - 1, shift in [-31, -1], multiplier != INT32_MIN; edge accumulators
+// (the bound, ties at every right shift: odd multiples of 2^(right - 1) after the product with
+// m = 2^30), edge multipliers (negative ones too), then Philox triples.
+void test_rescale_fast() {
+  const int32_t accs[] = {-(1 << 30) + 1, -(1 << 29), -65537, -3, -2, -1, 0, 1, 2, 3, 65537, 1 << 29, (1 << 30) - 1};
+  const int32_t mults[] = {fx::kInt32Min + 1, -(1 << 30), 0, 1, 1 << 30, (1 << 30) + 1, 0x5A827999, fx::kInt32Max};
+  int32_t mismatches = 0, checked = 0;
+  for (int32_t s = -31; s <= -1; ++s) {
+    for (int32_t m : mults) {
+      const detail::FastScale f = detail::make_fast_scale(m, s);
+      for (int32_t a : accs) mismatches += detail::rescale_fast(f, a) != fx::requantize(a, m, s);
+      // With m = 2^30 the product halves a, so a = 2 (2k + 1) 2^(right - 1) lands on a tie.
+      for (int32_t k = -3; k <= 3; ++k) {
+        const int64_t tie = 2 * (2 * k + 1) * (int64_t{1} << (-s - 1));
+        if (tie <= -(1 << 30) || tie >= (1 << 30)) continue;
+        const int32_t a = static_cast<int32_t>(tie);
+        for (int32_t d = -1; d <= 1; ++d) {
+          const detail::FastScale h = detail::make_fast_scale(1 << 30, s);
+          mismatches += detail::rescale_fast(h, a + d) != fx::requantize(a + d, 1 << 30, s);
+          ++checked;
+        }
+      }
+    }
+  }
+  for (uint64_t i = 0; i < 20000; ++i) {
+    const Philox4x32 b = philox_block(93, i, 1);
+    const int32_t a = static_cast<int32_t>(b.v[0] >> (2 + b.v[3] % 30u)) * ((b.v[3] & 32u) != 0 ? -1 : 1);
+    const int32_t m = (i & 1) != 0 ? static_cast<int32_t>((b.v[1] >> 1) | 0x40000000u)
+                                   : (static_cast<int32_t>(b.v[1]) == fx::kInt32Min ? 0 : static_cast<int32_t>(b.v[1]));
+    const int32_t s = -1 - static_cast<int32_t>(b.v[2] % 31u);
+    mismatches += detail::rescale_fast(detail::make_fast_scale(m, s), a) != fx::requantize(a, m, s);
+    ++checked;
+  }
+  DPGA_CHECK_EQ(mismatches, 0);
+  DPGA_CHECK(checked > 20000);
+}
+
 void test_conv2d() {
   static int8_t in[9 * 11 * 5], w[8 * 3 * 3 * 5], out[5 * 6 * 8];
   static int32_t bias[8];
@@ -188,7 +226,8 @@ int32_t conv2d_mismatches(const int8_t* in, int32_t zp, const Conv2dDims& d, con
 // kernel, the largest tap count of that path (256 x 5 = 1280) and one past it (reference loop).
 // Rows of 6 or more outputs take the 6x1 blocks: rows of 13, 17 and 8 (blocks, then 1-5 outputs
 // as pairs and a single), padding rows and columns inside a block, a 1x1 conv (linear layer),
-// the blocks' largest tap count (640) and one shape past it (pairs only).
+// the blocks' largest tap count (640) and one shape past it (pairs only); channel counts that
+// are not multiples of 4 on rows of 6 or more take the padded-row blocks (stem-like shapes).
 void test_conv_pair_shapes() {
   static int8_t in[8 * 264], w[7 * 5 * 264], out[64 * 8];
   static int32_t bias[7];
@@ -210,6 +249,9 @@ void test_conv_pair_shapes() {
       {1, 14, 20, 5, 1, 1, 1, 0}, // 1x1 (a linear layer over 14 rows)
       {1, 7, 128, 2, 1, 5, 1, 2}, // 640 taps: the blocks' limit
       {1, 6, 160, 3, 1, 5, 1, 2}, // 800 taps: pairs only
+      {12, 17, 3, 5, 7, 7, 2, 3}, // the stem's kernel on rows of 9: padded-row blocks, the last overlapping
+      {5, 9, 5, 3, 3, 3, 1, 1},   // 5 channels x 3 columns: 15-byte rows padded to 16
+      {4, 6, 6, 7, 1, 3, 1, 0},   // 18-byte rows, no padding: the last row's read stays in the input
   };
   int32_t mismatches = 0;
   uint32_t stream = 60;
@@ -789,7 +831,7 @@ void test_graph_ops() {
   hash_bytes(act, sizeof act);
 }
 
-constexpr uint32_t kKernelsHash = 0x26a6e40du;  // x86-64
+constexpr uint32_t kKernelsHash = 0x8db3de60u;  // x86-64
 
 }  // namespace
 
@@ -797,6 +839,7 @@ int main(int argc, char** argv) {
   test_requantize_restated();
   test_isqrt_split();
   test_divide_u64_u32();
+  test_rescale_fast();
   test_conv2d();
   test_conv_pair_shapes();
   test_odd_shapes();

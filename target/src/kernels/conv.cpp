@@ -66,6 +66,12 @@ struct OutStage {
   bool short_form(const detail::Rescale& r0, const detail::Rescale& r1) const {
     return lo == -128 && hi == 127 && detail::rescale_is_plain(r0) && detail::rescale_is_plain(r1);
   }
+  // The output stage through rescale_fast: the whole int8 range (SSAT) or the fused range.
+  int8_t fast_s8(int32_t acc, const detail::FastScale& f, bool full) const {
+    const int32_t v = detail::rescale_fast(f, acc);
+    return static_cast<int8_t>(full ? detail::add_zero_point_sat8(v, zero_point)
+                                    : detail::add_zero_point_clamp(v, zero_point, lo, hi));
+  }
   void store_2x2(const int32_t acc[4], int32_t oc, bool single, int8_t* oa, int8_t* ob) const {
     const detail::Rescale r0 = rescale_of(oc), r1 = rescale_of(oc + 1);
     store_2x2(acc, r0, r1, short_form(r0, r1), oc, single, oa, ob);
@@ -90,6 +96,62 @@ struct OutStage {
   }
 };
 
+// Each channel's output stage, decided once per call: rescale_fast where its shift allows and
+// no accumulator can reach 2^30 (|bias| + taps (128 + |zp|) 128 below it: |x - zp| <= 128 + |zp|,
+// |w| <= 128), else the general stage from the Requant.
+constexpr int32_t kMaxScaledChannels = 256;
+struct ChannelStages {
+  detail::FastScale fast[kMaxScaledChannels];
+  bool is_fast[kMaxScaledChannels];
+  int32_t count;  // channels with an entry (0 past kMaxScaledChannels: all general)
+  bool full;      // the whole int8 range: SSAT instead of the clamp
+
+  ChannelStages(const OutStage& os, const int32_t* bias, int32_t channels, int32_t taps, int32_t in_zero_point) {
+    count = channels <= kMaxScaledChannels ? channels : 0;
+    full = os.lo == -128 && os.hi == 127;
+    const uint64_t x_max = 128u + static_cast<uint64_t>(in_zero_point < 0 ? -static_cast<int64_t>(in_zero_point)
+                                                                           : in_zero_point);
+    const uint64_t sum_max = static_cast<uint64_t>(taps) * x_max * 128u;
+    for (int32_t c = 0; c < count; ++c) {
+      const int32_t i = c * os.channel_stride;
+      const int64_t b = bias != nullptr ? bias[c] : 0;
+      const uint64_t bound = static_cast<uint64_t>(b < 0 ? -b : b) + sum_max;
+      is_fast[c] = detail::fast_scale_applies(os.multiplier[i], os.shift[i]) && bound <= detail::kFastScaleBound;
+      if (is_fast[c]) fast[c] = detail::make_fast_scale(os.multiplier[i], os.shift[i]);
+    }
+  }
+  bool fast_at(int32_t c) const { return c < count && is_fast[c]; }
+
+  // Outputs o[0], o[stride], ..., o[(n - 1) stride] of channel c.
+  void store(const OutStage& os, const int32_t* acc, int32_t n, int32_t c, int8_t* o, int32_t stride) const {
+    if (fast_at(c)) {
+      const detail::FastScale f = fast[c];
+      if (full) {
+        for (int32_t j = 0; j < n; ++j)
+          o[j * stride] = static_cast<int8_t>(detail::add_zero_point_sat8(detail::rescale_fast(f, acc[j]), os.zero_point));
+      } else {
+        for (int32_t j = 0; j < n; ++j) o[j * stride] = os.fast_s8(acc[j], f, false);
+      }
+      return;
+    }
+    const detail::Rescale r = os.rescale_of(c);
+    for (int32_t j = 0; j < n; ++j) o[j * stride] = os.s8(acc[j], r);
+  }
+  // The 2x2 loop's {A.c0, A.c1, B.c0, B.c1}; B skipped for a single output.
+  void store_2x2(const OutStage& os, const int32_t acc[4], int32_t oc, bool single, int8_t* oa, int8_t* ob) const {
+    if (fast_at(oc) && fast_at(oc + 1)) {
+      const detail::FastScale f0 = fast[oc], f1 = fast[oc + 1];
+      oa[oc] = os.fast_s8(acc[0], f0, full);
+      oa[oc + 1] = os.fast_s8(acc[1], f1, full);
+      if (!single) {
+        ob[oc] = os.fast_s8(acc[2], f0, full);
+        ob[oc + 1] = os.fast_s8(acc[3], f1, full);
+      }
+      return;
+    }
+    os.store_2x2(acc, oc, single, oa, ob);
+  }
+};
 
 // in_c % 4 == 0 (every m7 layer but the stem): each group of 4 taps is 4 channels of one pixel,
 // so the patches go straight from the input words into interleaved SMLAD pairs (no byte patch),
@@ -102,7 +164,6 @@ constexpr int32_t kBlock = 6;          // outputs of the 6x1 loop
 constexpr int32_t kMaxBlockTaps = 640;  // 6x1 blocks up to 640 taps (the encoder's largest: 576)
 // Words of the interleaved pairs: one per tap for two outputs, three per tap for six.
 constexpr int32_t kC4Words = kMaxC4Taps > 3 * kMaxBlockTaps ? kMaxC4Taps : 3 * kMaxBlockTaps;
-constexpr int32_t kMaxScaledChannels = 256;
 
 struct C4Conv {
   const int8_t* in;
@@ -112,9 +173,7 @@ struct C4Conv {
   const OutStage& os;
   uint32_t zp_pair;
   int32_t groups_per_pixel, w_taps;
-  const detail::Rescale* scales;  // per channel, or null past kMaxScaledChannels
-  const bool* short_pairs;        // per channel pair
-  const bool* short_channels;     // per channel
+  const ChannelStages& stages;
   int8_t* out;
 
   // The union of the valid kernel rows [ky0, ky1) and columns [kx0, kx1) of a block's first and
@@ -157,14 +216,7 @@ struct C4Conv {
       const int32_t b = bias != nullptr ? bias[oc] : 0;
       for (int32_t j = 0; j < kBlock; ++j) acc[j] = b;
       detail::dot6x1_groups(ab, groups, w0 + oc * w_taps, acc);
-      const detail::Rescale& r = scales[oc];
-      if (short_channels[oc]) {
-        for (int32_t j = 0; j < kBlock; ++j)
-          o[j * d.out_c] =
-              static_cast<int8_t>(detail::add_zero_point_sat8(detail::rescale_plain(r, acc[j]), os.zero_point));
-      } else {
-        for (int32_t j = 0; j < kBlock; ++j) o[j * d.out_c] = os.s8(acc[j], r);
-      }
+      stages.store(os, acc, kBlock, oc, o, d.out_c);
     }
   }
 
@@ -189,8 +241,7 @@ struct C4Conv {
       acc[0] = acc[2] = bias != nullptr ? bias[oc] : 0;
       acc[1] = acc[3] = bias != nullptr ? bias[oc + 1] : 0;
       detail::dot2x2_groups(ab, groups, w0 + oc * w_taps, w_taps, acc);
-      if (scales != nullptr) os.store_2x2(acc, scales[oc], scales[oc + 1], short_pairs[oc / 2], oc, single, oa, ob);
-      else os.store_2x2(acc, oc, single, oa, ob);
+      stages.store_2x2(os, acc, oc, single, oa, ob);
     }
     if (oc < d.out_c) {  // odd last channel: one weight row against both patches
       int32_t a = bias != nullptr ? bias[oc] : 0, b = a;
@@ -217,15 +268,8 @@ void conv2d_s8_c4(const int8_t* in, int32_t in_zero_point, const Conv2dDims& d, 
                   const int32_t* bias, const Requant& rq, int8_t* out) {
   uint32_t ab[kC4Words];  // the interleaved pairs of two outputs (2x2) or six (6x1)
   const OutStage os(rq);
-  // The channels' rescales and output-stage forms once per call instead of once per block.
-  detail::Rescale scales[kMaxScaledChannels];
-  bool short_pairs[kMaxScaledChannels / 2], short_channels[kMaxScaledChannels];
-  const bool scaled = d.out_c <= kMaxScaledChannels;
-  for (int32_t c = 0; scaled && c < d.out_c; ++c) {
-    scales[c] = os.rescale_of(c);
-    short_channels[c] = os.short_form(scales[c], scales[c]);
-  }
-  for (int32_t c = 0; scaled && c + 2 <= d.out_c; c += 2) short_pairs[c / 2] = short_channels[c] && short_channels[c + 1];
+  const int32_t w_taps = d.k_h * d.k_w * d.in_c;
+  const ChannelStages stages(os, bias, d.out_c, w_taps, in_zero_point);
   const C4Conv cv{in,
                   d,
                   weights,
@@ -233,13 +277,11 @@ void conv2d_s8_c4(const int8_t* in, int32_t in_zero_point, const Conv2dDims& d, 
                   os,
                   (static_cast<uint32_t>(in_zero_point) & 0xFFFFu) | (static_cast<uint32_t>(in_zero_point) << 16),
                   d.in_c >> 2,
-                  d.k_h * d.k_w * d.in_c,
-                  scaled ? scales : nullptr,
-                  short_pairs,
-                  short_channels,
+                  w_taps,
+                  stages,
                   out};
   const int32_t outputs = d.out_h * d.out_w;
-  if (!scaled || d.out_w < kBlock || cv.w_taps > kMaxBlockTaps) {
+  if (d.out_w < kBlock || cv.w_taps > kMaxBlockTaps) {
     for (int32_t pos = 0; pos < outputs; pos += 2) {  // pairs in row-major order, straddling rows
       const bool single = pos + 1 == outputs;          // odd last output: a pair with itself
       cv.pair(pos, single ? pos : pos + 1, single, ab);
@@ -321,10 +363,10 @@ void conv2d_s8_bytes(const int8_t* in, int32_t in_zero_point, const Conv2dDims& 
   const int32_t taps = d.k_h * d.k_w * d.in_c, groups_floor = taps >> 2, groups = (taps + 3) >> 2;
   const int32_t outputs = d.out_h * d.out_w;
   // The channels' rescales once per call (the stem has 16 channels).
-  constexpr int32_t kMaxScaledChannels = 64;
-  detail::Rescale scales[kMaxScaledChannels];
-  bool short_pairs[kMaxScaledChannels / 2];
-  const bool scaled = d.out_c <= kMaxScaledChannels;
+  constexpr int32_t kMaxByteChannels = 64;
+  detail::Rescale scales[kMaxByteChannels];
+  bool short_pairs[kMaxByteChannels / 2];
+  const bool scaled = d.out_c <= kMaxByteChannels;
   for (int32_t c = 0; scaled && c < d.out_c; ++c) scales[c] = os.rescale_of(c);
   for (int32_t c = 0; scaled && c + 2 <= d.out_c; c += 2) short_pairs[c / 2] = os.short_form(scales[c], scales[c + 1]);
   for (int32_t pos = 0; pos < outputs; pos += 2) {
@@ -368,6 +410,96 @@ void conv2d_s8_bytes(const int8_t* in, int32_t in_zero_point, const Conv2dDims& 
       if (!single) ob[oc] = os.s8(b, r);
     }
   }
+}
+
+// in_c % 4 != 0 with rows of at least 6 outputs (the stem: 3 channels x 7 columns, stride 2):
+// each kernel row (k_w x in_c bytes, contiguous in the input and the weights) is padded to whole
+// words with zero weights, in a copy of the weights on the stack, so an interior output's row
+// converts straight from input words into SMLAD pairs (the padding taps read the next bytes, times
+// 0), without a byte patch. The input zero point moves into the bias, sum (x - zp) w = sum x w -
+// zp sum w (the same int32: SMLAD and these sums wrap modulo 2^32 and the reference's sum fits
+// int32), so pairs are the raw bytes and padding pixels read as zp. Six outputs of a row at a time
+// (6x1 loop); a row's last block starts at out_w - 6 and recomputes outputs of the one before.
+constexpr int32_t kMaxRowBytes = 32;       // a kernel row rounded up to words (the stem: 21 -> 24)
+constexpr int32_t kMaxRowGroups = 64;      // kernel rows x words per row (the stem: 7 x 6 = 42)
+constexpr int32_t kMaxRowWeights = 4096;   // the padded weight copy (the stem: 16 x 42 x 4 = 2688)
+constexpr int32_t kMaxRowChannels = 64;
+
+bool rows_path_fits(const Conv2dDims& d) {
+  const int32_t row_bytes = 4 * ((d.k_w * d.in_c + 3) >> 2), groups = d.k_h * (row_bytes >> 2);
+  return d.out_w >= kBlock && d.out_c <= kMaxRowChannels && row_bytes <= kMaxRowBytes && groups <= kMaxRowGroups &&
+         d.out_c * 4 * groups <= kMaxRowWeights;
+}
+
+// Six outputs' words of the interleaved layout (12 per group) from `words` input words at src.
+inline void raw_pairs(const int8_t* src, int32_t words, uint32_t* dst) {
+  for (int32_t i = 0; i < words; ++i, src += 4, dst += 12) {
+    uint32_t v;
+    memcpy(&v, src, 4);
+    dst[0] = __sxtb16(v);
+    dst[1] = detail::sxtb16_ror8(v);
+  }
+}
+
+void conv2d_s8_rows(const int8_t* in, int32_t in_zero_point, const Conv2dDims& d, const int8_t* weights,
+                    const int32_t* bias, const Requant& rq, int8_t* out) {
+  alignas(4) int8_t packed[kMaxRowWeights];  // weights [out_c][k_h][row_bytes], zero-padded rows
+  uint32_t ab[12 * kMaxRowGroups];
+  int32_t folded_bias[kMaxRowChannels];
+  const OutStage os(rq);
+  const ChannelStages stages(os, bias, d.out_c, d.k_h * d.k_w * d.in_c, in_zero_point);
+  const int32_t row = d.k_w * d.in_c, row_words = (row + 3) >> 2, row_bytes = 4 * row_words;
+  const int32_t groups = d.k_h * row_words;
+  const uint32_t zp = static_cast<uint32_t>(in_zero_point);
+  const uint32_t zp_pair = (zp & 0xFFFFu) | (zp << 16);
+  for (int32_t oc = 0; oc < d.out_c; ++oc) {
+    uint32_t sum = 0;
+    for (int32_t ky = 0; ky < d.k_h; ++ky) {
+      const int8_t* w = weights + (oc * d.k_h + ky) * row;
+      int8_t* dst = packed + (oc * d.k_h + ky) * row_bytes;
+      for (int32_t i = 0; i < row_bytes; ++i) {
+        dst[i] = i < row ? w[i] : 0;
+        sum += static_cast<uint32_t>(static_cast<int32_t>(dst[i]));
+      }
+    }
+    const uint32_t b = bias != nullptr ? static_cast<uint32_t>(bias[oc]) : 0u;
+    folded_bias[oc] = static_cast<int32_t>(b - zp * sum);
+  }
+  const int32_t in_bytes = d.in_h * d.in_w * d.in_c;
+  for (int32_t oy = 0; oy < d.out_h; ++oy)
+    for (int32_t bx = 0; bx < d.out_w; bx += kBlock) {
+      const int32_t ox0 = bx + kBlock <= d.out_w ? bx : d.out_w - kBlock;
+      for (int32_t j = 0; j < kBlock; ++j) {
+        const int32_t ix0 = (ox0 + j) * d.stride_w - d.pad_left;
+        for (int32_t ky = 0; ky < d.k_h; ++ky) {
+          uint32_t* dst = ab + 12 * ky * row_words + 2 * j;
+          const int32_t iy = oy * d.stride_h - d.pad_top + ky;
+          if (iy < 0 || iy >= d.in_h) {  // a padding row: zp everywhere
+            for (int32_t i = 0; i < row_words; ++i, dst += 12) dst[0] = dst[1] = zp_pair;
+            continue;
+          }
+          const int32_t start = (iy * d.in_w + ix0) * d.in_c;
+          if (ix0 >= 0 && ix0 + d.k_w <= d.in_w && start + row_bytes <= in_bytes) {
+            raw_pairs(in + start, row_words, dst);
+            continue;
+          }
+          alignas(4) int8_t bytes[kMaxRowBytes];  // the row with its padding pixels as zp
+          for (int32_t i = 0; i < row_bytes; ++i) bytes[i] = static_cast<int8_t>(in_zero_point);
+          for (int32_t kx = 0; kx < d.k_w; ++kx) {
+            const int32_t ix = ix0 + kx;
+            if (ix >= 0 && ix < d.in_w) memcpy(bytes + kx * d.in_c, in + (iy * d.in_w + ix) * d.in_c, size_t(d.in_c));
+          }
+          raw_pairs(bytes, row_words, dst);
+        }
+      }
+      int8_t* o = out + (oy * d.out_w + ox0) * d.out_c;
+      for (int32_t oc = 0; oc < d.out_c; ++oc, ++o) {
+        int32_t acc[kBlock];
+        for (int32_t j = 0; j < kBlock; ++j) acc[j] = folded_bias[oc];
+        detail::dot6x1_groups(ab, groups, packed + oc * 4 * groups, acc);
+        stages.store(os, acc, kBlock, oc, o, d.out_c);
+      }
+    }
 }
 
 // Transposed conv1d, in_c % 4 == 0, in gather form on the 2x2 path: output t takes the taps j
@@ -438,6 +570,10 @@ void conv2d_s8(const int8_t* in, int32_t in_zero_point, const Conv2dDims& d, con
 #if defined(DPGA_KERNELS_SIMD32)
   if (d.in_c % 4 == 0 && d.k_h * d.k_w * d.in_c <= kMaxC4Taps) {
     conv2d_s8_c4(in, in_zero_point, d, weights, bias, rq, out);
+    return;
+  }
+  if (in_zero_point >= -128 && in_zero_point <= 127 && rows_path_fits(d)) {
+    conv2d_s8_rows(in, in_zero_point, d, weights, bias, rq, out);
     return;
   }
   if (d.k_h * d.k_w * d.in_c <= kMaxByteTaps && in_zero_point >= -128 && in_zero_point <= 127) {

@@ -79,6 +79,44 @@ inline int32_t rescale_plain(const Rescale& r, int32_t acc) {
   return (h >> r.right) + ((h & r.mask) > threshold ? 1 : 0);
 }
 
+// rescale for |acc| < 2^30 with shift in [-31, -1] and multiplier != INT32_MIN, the common case,
+// in 5 instructions instead of 12: then 2 acc fits int32, so the doubling high multiply
+// floor((acc m + 2^30) / 2^31) = floor((2 acc m + 2^31) / 2^32) is one SMMULR, and with |h| < 2^30
+// the rounding right shift (half away from zero: up when the remainder exceeds half, or half + 1
+// below zero) is (h + half - [h < 0]) >> right, half = 2^(right - 1), without overflow. Callers
+// bound |acc| once per channel or tensor (FastScale::usable); test_kernels compares it with
+// fx::requantize.
+struct FastScale {
+  int32_t multiplier;
+  int32_t half;   // 2^(right - 1)
+  int32_t right;  // 1..31
+};
+
+// Whether shift and multiplier allow rescale_fast (|acc| < 2^30 is the caller's part).
+inline bool fast_scale_applies(int32_t multiplier, int32_t shift) {
+  return shift <= -1 && shift >= -31 && multiplier != fx::kInt32Min;
+}
+
+inline FastScale make_fast_scale(int32_t multiplier, int32_t shift) {
+  FastScale f;
+  f.multiplier = multiplier;
+  f.right = -shift;
+  f.half = static_cast<int32_t>(uint32_t{1} << (f.right - 1));
+  return f;
+}
+
+constexpr int32_t kFastScaleBound = (1 << 30) - 1;  // largest |acc| for rescale_fast
+
+inline int32_t rescale_fast(const FastScale& f, int32_t acc) {
+#if defined(__ARM_FEATURE_DSP) && defined(__thumb2__)
+  int32_t h;
+  __asm__("smmulr %0, %1, %2" : "=r"(h) : "r"(acc * 2), "r"(f.multiplier));
+#else
+  const int32_t h = static_cast<int32_t>((static_cast<int64_t>(acc) * f.multiplier + (int64_t{1} << 30)) >> 31);
+#endif
+  return (h + f.half + (h >> 31)) >> f.right;
+}
+
 // v + zp saturated to int8: the output stage when act_min = -128 and act_max = 127.
 inline int32_t add_zero_point_sat8(int32_t v, int32_t zp) {
 #if defined(__ARM_FEATURE_DSP)
