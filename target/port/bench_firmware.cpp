@@ -255,9 +255,15 @@ int main() {
   t0 = dpga_port_ticks();
   dpga::detail::film_accumulate(model);
   report("  stage: FiLM accumulators", dpga_port_ticks() - t0, milli_ipt);
+#if defined(DPGA_BENCH_PROFILE) && defined(__arm__) && !defined(__linux__)
+  profile::start();
+#endif
   t0 = dpga_port_ticks();
   dpga::detail::ddim_sample(model, 8u, nullptr);
   report("  stage: 8 DDIM steps (U-Net)", dpga_port_ticks() - t0, milli_ipt);
+#if defined(DPGA_BENCH_PROFILE) && defined(__arm__) && !defined(__linux__)
+  profile::dump("unet", milli_ipt);
+#endif
 
   // Budget check (instructions, only where they are measured): a tracker step <= 4 M.
   if (milli_ipt != 0 && worst * milli_ipt / 1000u > 4000000u) {

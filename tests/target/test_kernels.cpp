@@ -772,6 +772,15 @@ void test_graph_ops() {
   for (int32_t t = 0; t < 5; ++t)
     for (int32_t c = 0; c < 6; ++c)
       mismatches += y[t * 6 + c] != sat8(sat32(int64_t{fx::requantize(sat32(int64_t{sc[c]} * (h[t * 6 + c] - 4) + bc[c]), 1 << 30, -10)} - 1));
+  // A bias near INT32_MAX: the sum saturates, so not the rescale_fast form.
+  static int8_t y_saturating[5 * 6];
+  int32_t bc_large[6];
+  for (int32_t c = 0; c < 6; ++c) bc_large[c] = c == 5 ? 2147000000 : bc[c];
+  film_s8(h, 4, 5, 6, sc, bc_large, 1 << 30, -10, -1, y_saturating);
+  for (int32_t t = 0; t < 5; ++t)
+    for (int32_t c = 0; c < 6; ++c)
+      mismatches += y_saturating[t * 6 + c] !=
+                    sat8(sat32(int64_t{fx::requantize(sat32(int64_t{sc[c]} * (h[t * 6 + c] - 4) + bc_large[c]), 1 << 30, -10)} - 1));
   concat_s8(a, 1, 1 << 30, 1, 2, b, -2, 1431655765, 0, 3, 5, 3, cat);
   for (int32_t t = 0; t < 5; ++t)
     for (int32_t c = 0; c < 5; ++c) {

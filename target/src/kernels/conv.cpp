@@ -515,6 +515,7 @@ void conv_transpose1d_s8_c4(const int8_t* in, int32_t in_zero_point, int32_t in_
   const OutStage os(rq);
   const uint32_t zp_pair = (static_cast<uint32_t>(in_zero_point) & 0xFFFFu) | (static_cast<uint32_t>(in_zero_point) << 16);
   const int32_t groups = in_c >> 2, w_row = k * in_c;
+  const ChannelStages stages(os, bias, out_c, in_c * ((k + stride - 1) / stride), in_zero_point);
   for (int32_t r = 0; r < stride && r < out_len; ++r)
     for (int32_t ta = r; ta < out_len; ta += 2 * stride) {
       const int32_t tb = ta + stride;
@@ -539,7 +540,7 @@ void conv_transpose1d_s8_c4(const int8_t* in, int32_t in_zero_point, int32_t in_
         acc[1] = acc[3] = bias != nullptr ? bias[oc + 1] : 0;
         for (int32_t sgm = 0; sgm < segments; ++sgm)
           detail::dot2x2_groups(ab + 4 * groups * sgm, groups, weights + oc * w_row + taps[sgm] * in_c, w_row, acc);
-        os.store_2x2(acc, oc, single, oa, ob);
+        stages.store_2x2(os, acc, oc, single, oa, ob);
       }
       if (oc < out_c) {  // odd last channel
         int32_t a = bias != nullptr ? bias[oc] : 0, b = a;

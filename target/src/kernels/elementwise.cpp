@@ -24,7 +24,18 @@ void add_s8(const int8_t* in1, const int8_t* in2, int32_t count, const AddParams
     // |v - zp| <= 383 < 2^9 and left <= 22 keep (v - zp) << left below 2^31: no saturation, so the
     // shifted inputs step by 2^left, and plain rescales need no left shift either.
     const bool unsaturated = zp1 >= -255 && zp1 <= 255 && zp2 >= -255 && zp2 <= 255 && left >= 0 && left <= 22;
-    if (unsaturated && detail::rescale_is_plain(r1) && detail::rescale_is_plain(r2)) {
+    if (unsaturated && left <= 21 && detail::fast_scale_applies(p.multiplier1, p.shift1) &&
+        detail::fast_scale_applies(p.multiplier2, p.shift2)) {
+      // left <= 21: |v - zp| 2^left <= 383 2^21 < 2^30, so rescale_fast.
+      const detail::FastScale f1 = detail::make_fast_scale(p.multiplier1, p.shift1);
+      const detail::FastScale f2 = detail::make_fast_scale(p.multiplier2, p.shift2);
+      const uint32_t step = uint32_t{1} << left;
+      uint32_t x1 = static_cast<uint32_t>(-128 - zp1) << left, x2 = static_cast<uint32_t>(-128 - zp2) << left;
+      for (int32_t i = 0; i < 256; ++i, x1 += step, x2 += step) {
+        table1[i] = detail::rescale_fast(f1, static_cast<int32_t>(x1));
+        table2[i] = detail::rescale_fast(f2, static_cast<int32_t>(x2));
+      }
+    } else if (unsaturated && detail::rescale_is_plain(r1) && detail::rescale_is_plain(r2)) {
       const uint32_t step = uint32_t{1} << left;
       uint32_t x1 = static_cast<uint32_t>(-128 - zp1) << left, x2 = static_cast<uint32_t>(-128 - zp2) << left;
       for (int32_t i = 0; i < 256; ++i, x1 += step, x2 += step) {
@@ -39,6 +50,22 @@ void add_s8(const int8_t* in1, const int8_t* in2, int32_t count, const AddParams
     }
     const int32_t* t1 = table1 + 128;
     const int32_t* t2 = table2 + 128;
+    // Both tables' largest |entry| summing below 2^30: the sum needs no saturation and the output
+    // takes rescale_fast (the output shift permitting).
+    uint32_t max1 = 0, max2 = 0;
+    for (int32_t i = 0; i < 256; ++i) {
+      const uint32_t a1 = table1[i] < 0 ? 0u - static_cast<uint32_t>(table1[i]) : static_cast<uint32_t>(table1[i]);
+      const uint32_t a2 = table2[i] < 0 ? 0u - static_cast<uint32_t>(table2[i]) : static_cast<uint32_t>(table2[i]);
+      max1 = a1 > max1 ? a1 : max1;
+      max2 = a2 > max2 ? a2 : max2;
+    }
+    if (lo == -128 && hi == 127 && detail::fast_scale_applies(p.out_multiplier, p.out_shift) && max1 < (1u << 30) &&
+        max2 <= static_cast<uint32_t>(detail::kFastScaleBound) - max1) {
+      const detail::FastScale f = detail::make_fast_scale(p.out_multiplier, p.out_shift);
+      for (int32_t i = 0; i < count; ++i)
+        out[i] = static_cast<int8_t>(detail::add_zero_point_sat8(detail::rescale_fast(f, t1[in1[i]] + t2[in2[i]]), zpo));
+      return;
+    }
     if (detail::rescale_is_plain(ro) && lo == -128 && hi == 127) {  // the usual parameters
       for (int32_t i = 0; i < count; ++i) {
 #if defined(__ARM_FEATURE_DSP)

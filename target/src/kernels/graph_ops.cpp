@@ -46,6 +46,11 @@ void pv_s16_s8(const int16_t* p, const int8_t* v, int32_t v_zero_point, int32_t 
         const int32_t lo = v[(2 * w) * e + c0 + n] - v_zero_point, hi = v[(2 * w + 1) * e + c0 + n] - v_zero_point;
         vt[n * words + w] = (static_cast<uint32_t>(lo) & 0xFFFFu) | (static_cast<uint32_t>(hi) << 16);
       }
+    // |acc| <= lk 2^15 (128 + |zp|) below 2^30: rescale_fast.
+    const uint64_t v_max = 128u + static_cast<uint64_t>(v_zero_point < 0 ? -static_cast<int64_t>(v_zero_point) : v_zero_point);
+    const bool fast = detail::fast_scale_applies(multiplier, shift) &&
+                      static_cast<uint64_t>(lk) * 32768u * v_max <= detail::kFastScaleBound;
+    const detail::FastScale f = fast ? detail::make_fast_scale(multiplier, shift) : detail::FastScale{0, 0, 0};
     for (int32_t m = 0; m < lq; ++m) {
       const int16_t* pr = p + m * lk;
       for (int32_t n = 0; n < head_dim; ++n) {
@@ -56,7 +61,7 @@ void pv_s16_s8(const int16_t* p, const int8_t* v, int32_t v_zero_point, int32_t 
           memcpy(&pp, pr + 2 * w, 4);  // (p_2w, p_2w+1), little-endian halves
           acc = __smlad(pp, q[w], acc);
         }
-        out[m * e + c0 + n] = out8(detail::rescale(rs, acc), out_zero_point);
+        out[m * e + c0 + n] = out8(fast ? detail::rescale_fast(f, acc) : detail::rescale(rs, acc), out_zero_point);
       }
     }
     return;
@@ -77,6 +82,23 @@ void film_s8(const int8_t* h, int32_t h_zero_point, int32_t len, int32_t channel
   // With |zp| <= 32767 the product scale (h - zp) fits int32 (< 2^15 * 32895), so the saturated
   // int64 sum is QADD of it and the bias.
   if (h_zero_point >= -32767 && h_zero_point <= 32767 && detail::rescale_is_plain(rs)) {
+    // |scale (h - zp)| <= 2^15 (128 + |zp|): with every |bias| adding below 2^30 the sum needs no
+    // saturation and takes rescale_fast.
+    const uint32_t product_max = (128u + static_cast<uint32_t>(h_zero_point < 0 ? -h_zero_point : h_zero_point)) << 15;
+    uint32_t bias_max = 0;
+    for (int32_t c = 0; c < channels; ++c) {
+      const uint32_t b = bias[c] < 0 ? 0u - static_cast<uint32_t>(bias[c]) : static_cast<uint32_t>(bias[c]);
+      bias_max = b > bias_max ? b : bias_max;
+    }
+    if (detail::fast_scale_applies(multiplier, shift) && product_max < (1u << 30) &&
+        bias_max <= static_cast<uint32_t>(detail::kFastScaleBound) - product_max) {
+      const detail::FastScale f = detail::make_fast_scale(multiplier, shift);
+      for (int32_t t = 0; t < len; ++t)
+        for (int32_t c = 0; c < channels; ++c)
+          out[t * channels + c] =
+              out8(detail::rescale_fast(f, scale[c] * (h[t * channels + c] - h_zero_point) + bias[c]), out_zero_point);
+      return;
+    }
     for (int32_t t = 0; t < len; ++t)
       for (int32_t c = 0; c < channels; ++c) {
         const int32_t pre = __qadd(scale[c] * (h[t * channels + c] - h_zero_point), bias[c]);

@@ -39,6 +39,14 @@ void matmul_s8(const int8_t* a, int32_t a_zero_point, const int8_t* b, int32_t b
     const uint32_t zb = (static_cast<uint32_t>(b_zero_point) & 0xFFFFu) | (static_cast<uint32_t>(b_zero_point) << 16);
     uint32_t bp[kMaxPackedB], ap[kMaxPackedA];
     const int32_t words = k / 2;
+    // One rescale for the tensor (channel_stride 0, the attention scores) where |acc| <= k (128 +
+    // |za|) (128 + |zb|) stays below 2^30: rescale_fast.
+    const uint64_t a_max = 128u + static_cast<uint64_t>(a_zero_point < 0 ? -static_cast<int64_t>(a_zero_point) : a_zero_point);
+    const uint64_t b_max = 128u + static_cast<uint64_t>(b_zero_point < 0 ? -static_cast<int64_t>(b_zero_point) : b_zero_point);
+    const bool fast = rq.channel_stride == 0 && detail::fast_scale_applies(rq.multiplier[0], rq.shift[0]) &&
+                      static_cast<uint64_t>(k) * a_max * b_max <= detail::kFastScaleBound;
+    const detail::FastScale f = fast ? detail::make_fast_scale(rq.multiplier[0], rq.shift[0]) : detail::FastScale{0, 0, 0};
+    const int32_t zp = rq.out_zero_point, lo = rq.act_min, hi = rq.act_max;
     for (int32_t j = 0; j < n; ++j)
       for (int32_t g = 0; g < k / 4; ++g) {
         uint32_t v;
@@ -54,6 +62,14 @@ void matmul_s8(const int8_t* a, int32_t a_zero_point, const int8_t* b, int32_t b
         ap[2 * g + 1] = __ssub16(detail::sxtb16_ror8(v), za);
       }
       const uint32_t* q = bp;
+      if (fast) {
+        for (int32_t j = 0; j < n; ++j, q += words) {
+          int32_t acc = 0;
+          for (int32_t w = 0; w < words; ++w) acc = __smlad(ap[w], q[w], acc);
+          out[i * n + j] = static_cast<int8_t>(detail::add_zero_point_clamp(detail::rescale_fast(f, acc), zp, lo, hi));
+        }
+        continue;
+      }
       for (int32_t j = 0; j < n; ++j, q += words) {
         int32_t acc = 0;
         for (int32_t w = 0; w < words; ++w) acc = __smlad(ap[w], q[w], acc);

@@ -116,9 +116,23 @@ void group_norm(const int8_t* in, int32_t len, int32_t channels, const NormParam
       const int32_t gamma = p.gamma[c], beta = p.beta[c];
       const int8_t* x = in + c;
       Out* o = out + c;
+      const int32_t n32 = static_cast<int32_t>(n), s1_32 = static_cast<int32_t>(s1), inv32 = static_cast<int32_t>(inv);
+      // |z| <= 2^15: with |gamma| 2^15 + |beta| < 2^30 the sum needs no saturation and takes
+      // rescale_fast (the channel's shift permitting).
+      const uint32_t abs_gamma = static_cast<uint32_t>(gamma < 0 ? -gamma : gamma);
+      const uint32_t abs_beta = beta < 0 ? 0u - static_cast<uint32_t>(beta) : static_cast<uint32_t>(beta);
+      if (narrow && lo == kOutMin && hi == kOutMax && detail::fast_scale_applies(rq.multiplier[i], rq.shift[i]) &&
+          abs_beta < (1u << 30) && (abs_gamma << 15) <= static_cast<uint32_t>(detail::kFastScaleBound) - abs_beta) {
+        const detail::FastScale f = detail::make_fast_scale(rq.multiplier[i], rq.shift[i]);
+        for (int32_t t = 0; t < len; ++t, x += channels, o += channels) {
+          const int32_t centred = n32 * (*x - zp) - s1_32;
+          const int32_t z = normalised_q11(static_cast<int64_t>(centred) * inv32);
+          *o = static_cast<Out>(saturate_out<Out>(detail::rescale_fast(f, z * gamma + beta), out_zp));
+        }
+        continue;
+      }
       if (narrow && detail::rescale_is_plain(rs) && lo == kOutMin && hi == kOutMax) {
         // The usual parameters: int32 product, no left shift, the output type's whole range.
-        const int32_t n32 = static_cast<int32_t>(n), s1_32 = static_cast<int32_t>(s1), inv32 = static_cast<int32_t>(inv);
         for (int32_t t = 0; t < len; ++t, x += channels, o += channels) {
           const int32_t centred = n32 * (*x - zp) - s1_32;
           const int32_t z = normalised_q11(static_cast<int64_t>(centred) * inv32);
