@@ -3,6 +3,7 @@
 #include <string.h>
 
 #include "dpga/dpga.h"
+#include "kernels/norm_internal.h"
 #include "model_internal.h"
 
 namespace dpga {
@@ -43,9 +44,20 @@ void add_layer(const Ctx& c, uint32_t layer, const int8_t* a, const int8_t* b, i
   kernels::add_s8(a, b, n, add_params(c.m, c.comp, layer), out);
 }
 
-// LN: group_norm_s8 per row (len 1, one group).
+// LN: group_norm_s8 per row (len 1, one group), all rows in one call; the parameters unpacked as
+// norm_layer (model.cpp) does.
 void layer_norm(const Ctx& c, uint32_t layer, const int8_t* in, int32_t rows, int32_t e, int8_t* out) {
-  for (int32_t r = 0; r < rows; ++r) norm_layer(c.m, c.comp, layer, in + r * e, 1, e, 1, out + r * e);
+  const int32_t* r = sec_i32(c.m, c.comp, layer, fmt::kParams);
+  kernels::NormParams np;
+  np.in_zero_point = r[0];
+  np.groups = 1;
+  np.epsilon_n2 = static_cast<int64_t>((static_cast<uint64_t>(static_cast<uint32_t>(r[2])) << 32) |
+                                       static_cast<uint32_t>(r[1]));
+  np.gamma = reinterpret_cast<const int16_t*>(section(c.m, fmt::section_id(c.comp, layer, fmt::kGamma)));
+  np.beta = sec_i32(c.m, c.comp, layer, fmt::kBias);
+  const kernels::Requant rq{sec_i32(c.m, c.comp, layer, fmt::kMult), sec_i32(c.m, c.comp, layer, fmt::kShift), 1, r[3],
+                            r[4], r[5]};
+  kernels::layer_norm_rows_s8(in, rows, e, np, rq, out);
 }
 
 // attention(q_in, k_in, v_in) at base A; work = 6 token buffers (Q, K, V, Qh, Kh, O).

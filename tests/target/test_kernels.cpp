@@ -8,6 +8,7 @@
 #include "dpga_shared/gaussian.h"
 #include "dpga_shared/philox.h"
 #include "harness.h"
+#include "../../target/src/kernels/norm_internal.h"     // the encoder's multi-row layer norm
 #include "../../target/src/kernels/requant_internal.h"  // the kernels' fast requantize, checked below
 
 using namespace dpga;
@@ -732,6 +733,34 @@ void test_group_norm_paths() {
   DPGA_CHECK_EQ(mismatches, 0);
 }
 
+// layer_norm_rows_s8 against group_norm_s8 row by row: channels with rescale_fast and without
+// (large gamma / beta, a positive shift), the whole int8 range and a fused one, a zero point past
+// the narrow form and more rows than its statistics buffer (both fall back to group_norm).
+void test_layer_norm_rows() {
+  static int8_t in[300 * 8], want[300 * 24], got[300 * 24];
+  static int16_t gamma[24];
+  static int32_t beta[24];
+  struct Case { int32_t rows, e, zp, lo; };
+  const Case cases[] = {{5, 24, -3, -128}, {7, 16, 11, -20}, {4, 8, 300, -128}, {300, 8, 2, -128}};
+  int32_t mismatches = 0;
+  uint32_t stream = 94;
+  for (const Case& k : cases) {
+    fill_s8(in, static_cast<size_t>(k.rows * k.e), stream++);
+    for (int32_t c = 0; c < k.e; ++c) {
+      gamma[c] = static_cast<int16_t>(c % 5 == 4 ? 32767 - c : (c * 3001) % 4096 - 2048);
+      beta[c] = c % 7 == 6 ? 2100000000 - c : c * 1000 - 6000;
+      g_m[c] = static_cast<int32_t>(0x40000000u | (philox_block(72, static_cast<uint64_t>(c), 1).v[0] >> 2));
+      g_s[c] = c == 3 ? 1 : -12 - c % 3;
+    }
+    const NormParams p{k.zp, 1, 5000, gamma, beta};
+    const Requant rq{g_m, g_s, 1, -2, k.lo, 127};
+    for (int32_t r = 0; r < k.rows; ++r) group_norm_s8(in + r * k.e, 1, k.e, p, rq, want + r * k.e);
+    layer_norm_rows_s8(in, k.rows, k.e, p, rq, got);
+    for (int32_t i = 0; i < k.rows * k.e; ++i) mismatches += got[i] != want[i];
+  }
+  DPGA_CHECK_EQ(mismatches, 0);
+}
+
 int64_t rhaz64(int64_t x, int e) { return fx::rounding_divide_by_pot64(x, e); }
 int32_t sat32(int64_t v) { return v > 2147483647 ? 2147483647 : (v < -2147483647 - 1 ? -2147483647 - 1 : static_cast<int32_t>(v)); }
 int32_t sat8(int64_t v) { return v > 127 ? 127 : (v < -128 ? -128 : static_cast<int32_t>(v)); }
@@ -863,6 +892,7 @@ int main(int argc, char** argv) {
   test_maxpool_words();
   test_norms();
   test_group_norm_paths();
+  test_layer_norm_rows();
   test_graph_ops();
 #if defined(__linux__)
   if (argc > 1 && argv[1][0] == '-') {

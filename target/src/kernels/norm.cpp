@@ -8,6 +8,7 @@
 #include "dpga/dpga.h"
 #include "dpga_shared/fixed_point.h"
 #include "dot_internal.h"  // DPGA_KERNELS_SIMD32 and the ACLE intrinsics
+#include "norm_internal.h"
 #include "requant_internal.h"
 
 namespace dpga {
@@ -57,6 +58,71 @@ inline int32_t saturate_out<int16_t>(int32_t v, int32_t zp) {
 #endif
 }
 
+// One group's sums and inverse standard deviation: S1 and inv = 2^30 / sqrt(V) of the header,
+// over `len` rows of `per_group` channels from c0 (row stride `channels`).
+struct GroupStats {
+  int64_t s1, inv;
+};
+
+GroupStats group_stats(const int8_t* in, int32_t len, int32_t channels, int32_t c0, int32_t per_group, int32_t zp,
+                       bool narrow, int64_t epsilon_n2) {
+  const int64_t n = static_cast<int64_t>(len) * per_group;
+  int64_t s1 = 0, s2 = 0;
+  if (narrow && n <= 14000) {  // 14000 * 383^2 < 2^31: both sums exact in int32
+    int32_t a1 = 0, a2 = 0;
+    for (int32_t t = 0; t < len; ++t)
+      for (int32_t c = c0; c < c0 + per_group; ++c) {
+        const int32_t v = in[t * channels + c] - zp;
+        a1 += v;
+        a2 += v * v;
+      }
+    s1 = a1;
+    s2 = a2;
+  } else {
+    for (int32_t t = 0; t < len; ++t)
+      for (int32_t c = c0; c < c0 + per_group; ++c) {
+        const int32_t v = in[t * channels + c] - zp;
+        s1 += v;
+        s2 += v * v;
+      }
+  }
+  int64_t var_n2 = n * s2 - s1 * s1 + epsilon_n2;
+  if (var_n2 < 1) var_n2 = 1;
+  // The specified loop "++q while q < 30 and V << (2q + 2) < 2^62", in closed form where no bit
+  // is shifted out on the way (bitlen(V) <= 62): it stops at the first q with bitlen(V) + 2q +
+  // 2 > 62, or at 30. Larger V (whose shifts wrap) take the loop itself.
+  const int bits = fx::bit_length_u64(static_cast<uint64_t>(var_n2));
+  int q = 0;
+  if (bits <= 62) {
+    q = bits > 60 ? 0 : (60 - bits) / 2 + 1;
+    if (q > 30) q = 30;
+  } else {
+    while (q < 30 && (static_cast<uint64_t>(var_n2) << (2 * q + 2)) < (uint64_t{1} << 62)) ++q;
+  }
+  const uint64_t r = detail::isqrt_u64_split(static_cast<uint64_t>(var_n2) << (2 * q));
+  const uint64_t numerator = uint64_t{1} << (30 + q);
+  const uint64_t rounded = numerator + r / 2;
+  // r >= 2^30 (V << 2q >= 2^60 or q = 0 with V >= 2^61), so the high word (<= 2^28) is below r.
+  const int64_t inv = static_cast<int64_t>(
+      (rounded >> 32) < r ? detail::divide_u64_u32(static_cast<uint32_t>(rounded >> 32), static_cast<uint32_t>(rounded),
+                                                   static_cast<uint32_t>(r))
+                          : rounded / r);
+  return GroupStats{s1, inv};
+}
+
+// Channel c's rescale_fast parameters when the group norm's sum z gamma + beta (|z| <= 2^15) can
+// skip its saturation and take rescale_fast: |gamma| 2^15 + |beta| < 2^30, the shift permitting.
+bool norm_fast_scale(const NormParams& p, const Requant& rq, int32_t c, detail::FastScale* f) {
+  const int32_t i = c * rq.channel_stride, gamma = p.gamma[c], beta = p.beta[c];
+  const uint32_t abs_gamma = static_cast<uint32_t>(gamma < 0 ? -gamma : gamma);
+  const uint32_t abs_beta = beta < 0 ? 0u - static_cast<uint32_t>(beta) : static_cast<uint32_t>(beta);
+  if (!detail::fast_scale_applies(rq.multiplier[i], rq.shift[i]) || abs_beta >= (1u << 30) ||
+      (abs_gamma << 15) > static_cast<uint32_t>(detail::kFastScaleBound) - abs_beta)
+    return false;
+  *f = detail::make_fast_scale(rq.multiplier[i], rq.shift[i]);
+  return true;
+}
+
 template <typename Out>
 void group_norm(const int8_t* in, int32_t len, int32_t channels, const NormParams& p, const Requant& rq, Out* out) {
   const int32_t per_group = channels / p.groups;
@@ -69,46 +135,8 @@ void group_norm(const int8_t* in, int32_t len, int32_t channels, const NormParam
   constexpr int32_t kOutMin = sizeof(Out) == 1 ? -128 : -32768, kOutMax = sizeof(Out) == 1 ? 127 : 32767;
   for (int32_t g = 0; g < p.groups; ++g) {
     const int32_t c0 = g * per_group;
-    int64_t s1 = 0, s2 = 0;
-    if (narrow && n <= 14000) {  // 14000 * 383^2 < 2^31: both sums exact in int32
-      int32_t a1 = 0, a2 = 0;
-      for (int32_t t = 0; t < len; ++t)
-        for (int32_t c = c0; c < c0 + per_group; ++c) {
-          const int32_t v = in[t * channels + c] - zp;
-          a1 += v;
-          a2 += v * v;
-        }
-      s1 = a1;
-      s2 = a2;
-    } else {
-      for (int32_t t = 0; t < len; ++t)
-        for (int32_t c = c0; c < c0 + per_group; ++c) {
-          const int32_t v = in[t * channels + c] - zp;
-          s1 += v;
-          s2 += v * v;
-        }
-    }
-    int64_t var_n2 = n * s2 - s1 * s1 + p.epsilon_n2;
-    if (var_n2 < 1) var_n2 = 1;
-    // The specified loop "++q while q < 30 and V << (2q + 2) < 2^62", in closed form where no bit
-    // is shifted out on the way (bitlen(V) <= 62): it stops at the first q with bitlen(V) + 2q +
-    // 2 > 62, or at 30. Larger V (whose shifts wrap) take the loop itself.
-    const int bits = fx::bit_length_u64(static_cast<uint64_t>(var_n2));
-    int q = 0;
-    if (bits <= 62) {
-      q = bits > 60 ? 0 : (60 - bits) / 2 + 1;
-      if (q > 30) q = 30;
-    } else {
-      while (q < 30 && (static_cast<uint64_t>(var_n2) << (2 * q + 2)) < (uint64_t{1} << 62)) ++q;
-    }
-    const uint64_t r = detail::isqrt_u64_split(static_cast<uint64_t>(var_n2) << (2 * q));
-    const uint64_t numerator = uint64_t{1} << (30 + q);
-    const uint64_t rounded = numerator + r / 2;
-    // r >= 2^30 (V << 2q >= 2^60 or q = 0 with V >= 2^61), so the high word (<= 2^28) is below r.
-    const int64_t inv = static_cast<int64_t>(
-        (rounded >> 32) < r ? detail::divide_u64_u32(static_cast<uint32_t>(rounded >> 32), static_cast<uint32_t>(rounded),
-                                                     static_cast<uint32_t>(r))
-                            : rounded / r);
+    const GroupStats st = group_stats(in, len, channels, c0, per_group, zp, narrow, p.epsilon_n2);
+    const int64_t s1 = st.s1, inv = st.inv;
     // Channel-outer order (same values): one rescale, gamma and beta per channel.
     for (int32_t c = c0; c < c0 + per_group; ++c) {
       const int32_t i = c * rq.channel_stride;
@@ -117,13 +145,8 @@ void group_norm(const int8_t* in, int32_t len, int32_t channels, const NormParam
       const int8_t* x = in + c;
       Out* o = out + c;
       const int32_t n32 = static_cast<int32_t>(n), s1_32 = static_cast<int32_t>(s1), inv32 = static_cast<int32_t>(inv);
-      // |z| <= 2^15: with |gamma| 2^15 + |beta| < 2^30 the sum needs no saturation and takes
-      // rescale_fast (the channel's shift permitting).
-      const uint32_t abs_gamma = static_cast<uint32_t>(gamma < 0 ? -gamma : gamma);
-      const uint32_t abs_beta = beta < 0 ? 0u - static_cast<uint32_t>(beta) : static_cast<uint32_t>(beta);
-      if (narrow && lo == kOutMin && hi == kOutMax && detail::fast_scale_applies(rq.multiplier[i], rq.shift[i]) &&
-          abs_beta < (1u << 30) && (abs_gamma << 15) <= static_cast<uint32_t>(detail::kFastScaleBound) - abs_beta) {
-        const detail::FastScale f = detail::make_fast_scale(rq.multiplier[i], rq.shift[i]);
+      detail::FastScale f;
+      if (narrow && lo == kOutMin && hi == kOutMax && norm_fast_scale(p, rq, c, &f)) {
         for (int32_t t = 0; t < len; ++t, x += channels, o += channels) {
           const int32_t centred = n32 * (*x - zp) - s1_32;
           const int32_t z = normalised_q11(static_cast<int64_t>(centred) * inv32);
@@ -165,6 +188,43 @@ void group_norm_s8(const int8_t* in, int32_t len, int32_t channels, const NormPa
 void group_norm_s8_s16(const int8_t* in, int32_t len, int32_t channels, const NormParams& p, const Requant& rq,
                        int16_t* out) {
   group_norm<int16_t>(in, len, channels, p, rq, out);
+}
+
+void layer_norm_rows_s8(const int8_t* in, int32_t rows, int32_t e, const NormParams& p, const Requant& rq,
+                        int8_t* out) {
+  constexpr int32_t kMaxRows = 256;
+  const int32_t zp = p.in_zero_point;
+  const bool narrow = zp >= -255 && zp <= 255 && e < (1 << 21);  // as group_norm with n = e
+  if (!narrow || rows > kMaxRows || p.groups != 1) {
+    for (int32_t r = 0; r < rows; ++r) group_norm<int8_t>(in + r * e, 1, e, p, rq, out + r * e);
+    return;
+  }
+  int32_t s1[kMaxRows], inv[kMaxRows];  // narrow: |S1| <= 383 e and inv <= 2^30 fit int32
+  for (int32_t r = 0; r < rows; ++r) {
+    const GroupStats st = group_stats(in + r * e, 1, e, 0, e, zp, true, p.epsilon_n2);
+    s1[r] = static_cast<int32_t>(st.s1);
+    inv[r] = static_cast<int32_t>(st.inv);
+  }
+  const int32_t out_zp = rq.out_zero_point, lo = rq.act_min, hi = rq.act_max;
+  for (int32_t c = 0; c < e; ++c) {
+    const int32_t gamma = p.gamma[c], beta = p.beta[c];
+    const int8_t* x = in + c;
+    int8_t* o = out + c;
+    detail::FastScale f;
+    if (lo == -128 && hi == 127 && norm_fast_scale(p, rq, c, &f)) {
+      for (int32_t r = 0; r < rows; ++r, x += e, o += e) {
+        const int32_t z = normalised_q11(static_cast<int64_t>(e * (*x - zp) - s1[r]) * inv[r]);
+        *o = static_cast<int8_t>(detail::add_zero_point_sat8(detail::rescale_fast(f, z * gamma + beta), out_zp));
+      }
+      continue;
+    }
+    const int32_t i = c * rq.channel_stride;
+    const detail::Rescale rs = detail::make_rescale(rq.multiplier[i], rq.shift[i]);
+    for (int32_t r = 0; r < rows; ++r, x += e, o += e) {
+      const int32_t z = normalised_q11(static_cast<int64_t>(e * (*x - zp) - s1[r]) * inv[r]);
+      *o = static_cast<int8_t>(detail::add_zero_point_clamp(detail::rescale(rs, sat_add(z * gamma, beta)), out_zp, lo, hi));
+    }
+  }
 }
 
 }  // namespace kernels
