@@ -228,7 +228,7 @@ int32_t conv2d_mismatches(const int8_t* in, int32_t zp, const Conv2dDims& d, con
 // Rows of 6 or more outputs take the 6x1 blocks: rows of 13, 17 and 8 (blocks, then 1-5 outputs
 // as pairs and a single), padding rows and columns inside a block, a 1x1 conv (linear layer),
 // the blocks' largest tap count (640) and one shape past it (pairs only); channel counts that
-// are not multiples of 4 on rows of 6 or more take the padded-row blocks (stem-like shapes).
+// are not multiples of 4 on rows of 6 or more take the row-word blocks (stem-like shapes).
 void test_conv_pair_shapes() {
   static int8_t in[8 * 264], w[7 * 5 * 264], out[64 * 8];
   static int32_t bias[7];
@@ -250,9 +250,9 @@ void test_conv_pair_shapes() {
       {1, 14, 20, 5, 1, 1, 1, 0}, // 1x1 (a linear layer over 14 rows)
       {1, 7, 128, 2, 1, 5, 1, 2}, // 640 taps: the blocks' limit
       {1, 6, 160, 3, 1, 5, 1, 2}, // 800 taps: pairs only
-      {12, 17, 3, 5, 7, 7, 2, 3}, // the stem's kernel on rows of 9: padded-row blocks, the last overlapping
-      {5, 9, 5, 3, 3, 3, 1, 1},   // 5 channels x 3 columns: 15-byte rows padded to 16
-      {4, 6, 6, 7, 1, 3, 1, 0},   // 18-byte rows, no padding: the last row's read stays in the input
+      {12, 17, 3, 5, 7, 7, 2, 3}, // the stem's kernel on rows of 9: row-word blocks, the last overlapping
+      {5, 9, 5, 3, 3, 3, 1, 1},   // 5 channels x 3 columns: 15-byte rows, 3 tail bytes each
+      {4, 6, 6, 7, 1, 3, 1, 0},   // 18-byte rows, 2 tail bytes, no padding
   };
   int32_t mismatches = 0;
   uint32_t stream = 60;

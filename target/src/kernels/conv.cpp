@@ -413,22 +413,32 @@ void conv2d_s8_bytes(const int8_t* in, int32_t in_zero_point, const Conv2dDims& 
 }
 
 // in_c % 4 != 0 with rows of at least 6 outputs (the stem: 3 channels x 7 columns, stride 2):
-// each kernel row (k_w x in_c bytes, contiguous in the input and the weights) is padded to whole
-// words with zero weights, in a copy of the weights on the stack, so an interior output's row
-// converts straight from input words into SMLAD pairs (the padding taps read the next bytes, times
-// 0), without a byte patch. The input zero point moves into the bias, sum (x - zp) w = sum x w -
-// zp sum w (the same int32: SMLAD and these sums wrap modulo 2^32 and the reference's sum fits
-// int32), so pairs are the raw bytes and padding pixels read as zp. Six outputs of a row at a time
-// (6x1 loop); a row's last block starts at out_w - 6 and recomputes outputs of the one before.
-constexpr int32_t kMaxRowBytes = 32;       // a kernel row rounded up to words (the stem: 21 -> 24)
-constexpr int32_t kMaxRowGroups = 64;      // kernel rows x words per row (the stem: 7 x 6 = 42)
-constexpr int32_t kMaxRowWeights = 4096;   // the padded weight copy (the stem: 16 x 42 x 4 = 2688)
+// each kernel row (k_w x in_c bytes, contiguous in the input and the weights) splits into its
+// whole words, which convert straight from the input into SMLAD pairs (no byte patch), and its
+// last row % 4 bytes, which all rows' together fill the last groups (the stem: 7 x 5 words + 7
+// bytes = 37 groups, as many as taps / 4 rounded up). The weights are reordered the same way, in
+// a copy on the stack (zero weights fill the last group). The input zero point moves into the
+// bias, sum (x - zp) w = sum x w - zp sum w (the same int32: SMLAD and these sums wrap modulo
+// 2^32 and the reference's sum fits int32), so pairs are the raw bytes and padding pixels read as
+// zp. Six outputs of a row at a time (6x1 loop); a row's last block starts at out_w - 6 and
+// recomputes outputs of the one before.
+constexpr int32_t kMaxRowBytes = 32;      // one kernel row (the stem: 21)
+constexpr int32_t kMaxTailBytes = 32;     // the rows' last row % 4 bytes together (the stem: 7)
+constexpr int32_t kMaxRowGroups = 64;     // groups of 4 taps (the stem: 37)
+constexpr int32_t kMaxRowWeights = 4096;  // the reordered weight copy (the stem: 16 x 37 x 4 = 2368)
 constexpr int32_t kMaxRowChannels = 64;
 
+struct RowLayout {
+  int32_t row, row_words, rem, tail_words, groups;
+  explicit RowLayout(const Conv2dDims& d)
+      : row(d.k_w * d.in_c), row_words(row >> 2), rem(row & 3), tail_words((d.k_h * rem + 3) >> 2),
+        groups(d.k_h * row_words + tail_words) {}
+};
+
 bool rows_path_fits(const Conv2dDims& d) {
-  const int32_t row_bytes = 4 * ((d.k_w * d.in_c + 3) >> 2), groups = d.k_h * (row_bytes >> 2);
-  return d.out_w >= kBlock && d.out_c <= kMaxRowChannels && row_bytes <= kMaxRowBytes && groups <= kMaxRowGroups &&
-         d.out_c * 4 * groups <= kMaxRowWeights;
+  const RowLayout l(d);
+  return d.out_w >= kBlock && d.out_c <= kMaxRowChannels && l.row <= kMaxRowBytes && d.k_h * l.rem <= kMaxTailBytes &&
+         l.groups <= kMaxRowGroups && d.out_c * 4 * l.groups <= kMaxRowWeights;
 }
 
 // Six outputs' words of the interleaved layout (12 per group) from `words` input words at src.
@@ -443,60 +453,65 @@ inline void raw_pairs(const int8_t* src, int32_t words, uint32_t* dst) {
 
 void conv2d_s8_rows(const int8_t* in, int32_t in_zero_point, const Conv2dDims& d, const int8_t* weights,
                     const int32_t* bias, const Requant& rq, int8_t* out) {
-  alignas(4) int8_t packed[kMaxRowWeights];  // weights [out_c][k_h][row_bytes], zero-padded rows
+  alignas(4) int8_t packed[kMaxRowWeights];  // per channel: each row's words, then the tail bytes
   uint32_t ab[12 * kMaxRowGroups];
   int32_t folded_bias[kMaxRowChannels];
   const OutStage os(rq);
   const ChannelStages stages(os, bias, d.out_c, d.k_h * d.k_w * d.in_c, in_zero_point);
-  const int32_t row = d.k_w * d.in_c, row_words = (row + 3) >> 2, row_bytes = 4 * row_words;
-  const int32_t groups = d.k_h * row_words;
+  const RowLayout l(d);
+  const int32_t words_bytes = 4 * l.row_words, channel_bytes = 4 * l.groups;
+  const int8_t zp8 = static_cast<int8_t>(in_zero_point);
   const uint32_t zp = static_cast<uint32_t>(in_zero_point);
   const uint32_t zp_pair = (zp & 0xFFFFu) | (zp << 16);
   for (int32_t oc = 0; oc < d.out_c; ++oc) {
+    int8_t* dst = packed + oc * channel_bytes;
+    for (int32_t i = 0; i < channel_bytes; ++i) dst[i] = 0;
     uint32_t sum = 0;
     for (int32_t ky = 0; ky < d.k_h; ++ky) {
-      const int8_t* w = weights + (oc * d.k_h + ky) * row;
-      int8_t* dst = packed + (oc * d.k_h + ky) * row_bytes;
-      for (int32_t i = 0; i < row_bytes; ++i) {
-        dst[i] = i < row ? w[i] : 0;
-        sum += static_cast<uint32_t>(static_cast<int32_t>(dst[i]));
+      const int8_t* w = weights + (oc * d.k_h + ky) * l.row;
+      for (int32_t i = 0; i < l.row; ++i) {
+        const int32_t at = i < words_bytes ? ky * words_bytes + i : d.k_h * words_bytes + ky * l.rem + i - words_bytes;
+        dst[at] = w[i];
+        sum += static_cast<uint32_t>(static_cast<int32_t>(w[i]));
       }
     }
     const uint32_t b = bias != nullptr ? static_cast<uint32_t>(bias[oc]) : 0u;
     folded_bias[oc] = static_cast<int32_t>(b - zp * sum);
   }
-  const int32_t in_bytes = d.in_h * d.in_w * d.in_c;
   for (int32_t oy = 0; oy < d.out_h; ++oy)
     for (int32_t bx = 0; bx < d.out_w; bx += kBlock) {
       const int32_t ox0 = bx + kBlock <= d.out_w ? bx : d.out_w - kBlock;
       for (int32_t j = 0; j < kBlock; ++j) {
         const int32_t ix0 = (ox0 + j) * d.stride_w - d.pad_left;
+        alignas(4) int8_t tail[kMaxTailBytes + 4];
+        for (int32_t i = 0; i < 4 * l.tail_words; ++i) tail[i] = zp8;  // rows' tails (zp in the unused bytes)
         for (int32_t ky = 0; ky < d.k_h; ++ky) {
-          uint32_t* dst = ab + 12 * ky * row_words + 2 * j;
+          uint32_t* dst = ab + 12 * ky * l.row_words + 2 * j;
           const int32_t iy = oy * d.stride_h - d.pad_top + ky;
-          if (iy < 0 || iy >= d.in_h) {  // a padding row: zp everywhere
-            for (int32_t i = 0; i < row_words; ++i, dst += 12) dst[0] = dst[1] = zp_pair;
+          if (iy < 0 || iy >= d.in_h) {  // a padding row: zp everywhere (the tail already is)
+            for (int32_t i = 0; i < l.row_words; ++i, dst += 12) dst[0] = dst[1] = zp_pair;
             continue;
           }
-          const int32_t start = (iy * d.in_w + ix0) * d.in_c;
-          if (ix0 >= 0 && ix0 + d.k_w <= d.in_w && start + row_bytes <= in_bytes) {
-            raw_pairs(in + start, row_words, dst);
-            continue;
+          const int8_t* src = in + (iy * d.in_w + ix0) * d.in_c;
+          alignas(4) int8_t bytes[kMaxRowBytes];
+          if (ix0 < 0 || ix0 + d.k_w > d.in_w) {  // the row with its padding pixels as zp
+            for (int32_t i = 0; i < l.row; ++i) bytes[i] = zp8;
+            for (int32_t kx = 0; kx < d.k_w; ++kx) {
+              const int32_t ix = ix0 + kx;
+              if (ix >= 0 && ix < d.in_w) memcpy(bytes + kx * d.in_c, in + (iy * d.in_w + ix) * d.in_c, size_t(d.in_c));
+            }
+            src = bytes;
           }
-          alignas(4) int8_t bytes[kMaxRowBytes];  // the row with its padding pixels as zp
-          for (int32_t i = 0; i < row_bytes; ++i) bytes[i] = static_cast<int8_t>(in_zero_point);
-          for (int32_t kx = 0; kx < d.k_w; ++kx) {
-            const int32_t ix = ix0 + kx;
-            if (ix >= 0 && ix < d.in_w) memcpy(bytes + kx * d.in_c, in + (iy * d.in_w + ix) * d.in_c, size_t(d.in_c));
-          }
-          raw_pairs(bytes, row_words, dst);
+          raw_pairs(src, l.row_words, dst);
+          for (int32_t i = 0; i < l.rem; ++i) tail[ky * l.rem + i] = src[words_bytes + i];
         }
+        raw_pairs(tail, l.tail_words, ab + 12 * d.k_h * l.row_words + 2 * j);
       }
       int8_t* o = out + (oy * d.out_w + ox0) * d.out_c;
       for (int32_t oc = 0; oc < d.out_c; ++oc, ++o) {
         int32_t acc[kBlock];
         for (int32_t j = 0; j < kBlock; ++j) acc[j] = folded_bias[oc];
-        detail::dot6x1_groups(ab, groups, packed + oc * 4 * groups, acc);
+        detail::dot6x1_groups(ab, l.groups, packed + oc * channel_bytes, acc);
         stages.store(os, acc, kBlock, oc, o, d.out_c);
       }
     }

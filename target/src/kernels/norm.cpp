@@ -64,7 +64,7 @@ struct GroupStats {
   int64_t s1, inv;
 };
 
-GroupStats group_stats(const int8_t* in, int32_t len, int32_t channels, int32_t c0, int32_t per_group, int32_t zp,
+inline GroupStats group_stats(const int8_t* in, int32_t len, int32_t channels, int32_t c0, int32_t per_group, int32_t zp,
                        bool narrow, int64_t epsilon_n2) {
   const int64_t n = static_cast<int64_t>(len) * per_group;
   int64_t s1 = 0, s2 = 0;
@@ -112,7 +112,7 @@ GroupStats group_stats(const int8_t* in, int32_t len, int32_t channels, int32_t 
 
 // Channel c's rescale_fast parameters when the group norm's sum z gamma + beta (|z| <= 2^15) can
 // skip its saturation and take rescale_fast: |gamma| 2^15 + |beta| < 2^30, the shift permitting.
-bool norm_fast_scale(const NormParams& p, const Requant& rq, int32_t c, detail::FastScale* f) {
+inline bool norm_fast_scale(const NormParams& p, const Requant& rq, int32_t c, detail::FastScale* f) {
   const int32_t i = c * rq.channel_stride, gamma = p.gamma[c], beta = p.beta[c];
   const uint32_t abs_gamma = static_cast<uint32_t>(gamma < 0 ? -gamma : gamma);
   const uint32_t abs_beta = beta < 0 ? 0u - static_cast<uint32_t>(beta) : static_cast<uint32_t>(beta);
