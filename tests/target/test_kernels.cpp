@@ -225,9 +225,10 @@ int32_t conv2d_mismatches(const int8_t* in, int32_t zp, const Conv2dDims& d, con
 // (pairs straddling rows, a last single output), odd output channels, strides 1 and 2, 1-row
 // kernels (conv1d, whose padding columns are trimmed) with outputs that see only part of the
 // kernel, the largest tap count of that path (256 x 5 = 1280) and one past it (reference loop).
-// Rows of 6 or more outputs take the 6x1 blocks: rows of 13, 17 and 8 (blocks, then 1-5 outputs
-// as pairs and a single), padding rows and columns inside a block, a 1x1 conv (linear layer),
-// the blocks' largest tap count (640) and one shape past it (pairs only); channel counts that
+// Six outputs at a time take the 6x1 blocks, row-major across rows: blocks straddling rows
+// (with padding rows, and a 1 x 3 kernel whose padding columns differ inside a block), then 1-5
+// outputs as pairs and a single, a 1x1 conv (linear layer), the blocks' largest tap count (640)
+// and one shape past it (pairs only); channel counts that
 // are not multiples of 4 on rows of 6 or more take the row-word blocks (stem-like shapes).
 void test_conv_pair_shapes() {
   static int8_t in[8 * 264], w[7 * 5 * 264], out[64 * 8];
@@ -244,7 +245,8 @@ void test_conv_pair_shapes() {
       {1, 3, 264, 3, 1, 5, 1, 2}, // 1320 taps: past the paired paths
       {9, 11, 3, 6, 7, 7, 2, 3},  // the stem's shape (147 taps: a 3-tap tail), even channels
       {6, 6, 3, 5, 7, 7, 2, 3},   // odd channels, 9 outputs
-      {4, 13, 8, 5, 3, 3, 1, 1},  // 6x1: two blocks + a single per row, padding rows, odd channels
+      {4, 13, 8, 5, 3, 3, 1, 1},  // 6x1: 8 blocks across rows of 13 + 4, padding rows, odd channels
+      {3, 5, 4, 3, 1, 3, 1, 1},   // 1 x 3 kernel, rows of 5: a block's column range over all six
       {1, 17, 12, 3, 1, 5, 1, 2}, // conv1d of 17: blocks with padding columns, then 2 pairs + 1
       {9, 16, 4, 4, 3, 3, 2, 1},  // stride 2, rows of 8: a block and a pair
       {1, 14, 20, 5, 1, 1, 1, 0}, // 1x1 (a linear layer over 14 rows)
@@ -869,7 +871,7 @@ void test_graph_ops() {
   hash_bytes(act, sizeof act);
 }
 
-constexpr uint32_t kKernelsHash = 0x8db3de60u;  // x86-64
+constexpr uint32_t kKernelsHash = 0x5a6d3f51u;  // x86-64
 
 }  // namespace
 

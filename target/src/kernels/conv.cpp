@@ -156,9 +156,9 @@ struct ChannelStages {
 // in_c % 4 == 0 (every m7 layer but the stem): each group of 4 taps is 4 channels of one pixel,
 // so the patches go straight from the input words into interleaved SMLAD pairs (no byte patch),
 // and taps that are padding for every output of a block are not computed at all: kernel rows
-// outside the image, and for 1-row kernels (conv1d) also the columns. Rows of at least 6
-// outputs go 6 at a time through the 6x1 loop (one weight word for six outputs), the rest of a
-// row, and outputs of rows narrower than 6, in pairs through the 2x2 loop.
+// outside the image, and for 1-row kernels (conv1d) also the columns. Outputs go 6 at a time
+// through the 6x1 loop (one weight word for six outputs), in row-major order across rows; the
+// last outputs % 6 in pairs through the 2x2 loop.
 constexpr int32_t kMaxC4Taps = 1280;   // the largest m7 U-Net conv: 256 channels x 5 taps
 constexpr int32_t kBlock = 6;          // outputs of the 6x1 loop
 constexpr int32_t kMaxBlockTaps = 640;  // 6x1 blocks up to 640 taps (the encoder's largest: 576)
@@ -200,17 +200,31 @@ struct C4Conv {
     return iy >= 0 && iy < d.in_h && ix >= 0 && ix < d.in_w ? in + (iy * d.in_w + ix) * d.in_c : nullptr;
   }
 
-  // Outputs (oy, ox .. ox + 5) through the 6x1 loop.
-  void block6(int32_t oy, int32_t ox, uint32_t* ab) const {
+  // Outputs pos .. pos + 5 (row-major, possibly across rows) through the 6x1 loop: the union of
+  // their valid kernel rows (from the first and last output's, rows being monotonic) and, for
+  // 1-row kernels, columns (over all six: across a row end the columns are not monotonic).
+  void block6(int32_t pos, uint32_t* ab) const {
+    int32_t oy[kBlock], ox[kBlock];
+    for (int32_t j = 0; j < kBlock; ++j) {
+      oy[j] = (pos + j) / d.out_w;
+      ox[j] = (pos + j) % d.out_w;
+    }
     int32_t ky0, ky1, kx0, kx1;
-    tap_range(oy, oy, ox, ox + kBlock - 1, &ky0, &ky1, &kx0, &kx1);
+    tap_range(oy[0], oy[kBlock - 1], ox[0], ox[kBlock - 1], &ky0, &ky1, &kx0, &kx1);
+    if (d.k_h == 1)
+      for (int32_t j = 1; j + 1 < kBlock; ++j) {
+        int32_t lo, hi;
+        valid_taps(ox[j], d.stride_w, d.pad_left, d.k_w, d.in_w, &lo, &hi);
+        kx0 = lo < kx0 ? lo : kx0;
+        kx1 = hi > kx1 ? hi : kx1;
+      }
     int32_t groups = 0;
     for (int32_t ky = ky0; ky < ky1; ++ky)
       for (int32_t kx = kx0; kx < kx1; ++kx, groups += groups_per_pixel)
         for (int32_t j = 0; j < kBlock; ++j)
-          pixel_pairs(pixel(oy, ox + j, ky, kx), zp_pair, groups_per_pixel, ab + 12 * groups + 2 * j, 12);
+          pixel_pairs(pixel(oy[j], ox[j], ky, kx), zp_pair, groups_per_pixel, ab + 12 * groups + 2 * j, 12);
     const int8_t* w0 = weights + (ky0 * d.k_w + kx0) * d.in_c;
-    int8_t* o = out_row(oy) + ox * d.out_c;
+    int8_t* o = out + pos * d.out_c;
     for (int32_t oc = 0; oc < d.out_c; ++oc, ++o) {
       int32_t acc[kBlock];
       const int32_t b = bias != nullptr ? bias[oc] : 0;
@@ -261,7 +275,6 @@ struct C4Conv {
     }
   }
 
-  int8_t* out_row(int32_t oy) const { return out + oy * d.out_w * d.out_c; }
 };
 
 void conv2d_s8_c4(const int8_t* in, int32_t in_zero_point, const Conv2dDims& d, const int8_t* weights,
@@ -281,21 +294,12 @@ void conv2d_s8_c4(const int8_t* in, int32_t in_zero_point, const Conv2dDims& d, 
                   stages,
                   out};
   const int32_t outputs = d.out_h * d.out_w;
-  if (d.out_w < kBlock || cv.w_taps > kMaxBlockTaps) {
-    for (int32_t pos = 0; pos < outputs; pos += 2) {  // pairs in row-major order, straddling rows
-      const bool single = pos + 1 == outputs;          // odd last output: a pair with itself
-      cv.pair(pos, single ? pos : pos + 1, single, ab);
-    }
-    return;
-  }
-  for (int32_t oy = 0; oy < d.out_h; ++oy) {
-    int32_t ox = 0;
-    for (; ox + kBlock <= d.out_w; ox += kBlock) cv.block6(oy, ox, ab);
-    for (; ox < d.out_w; ox += 2) {  // the row's last 1-5 outputs
-      const int32_t pos = oy * d.out_w + ox;
-      const bool single = ox + 1 == d.out_w;
-      cv.pair(pos, single ? pos : pos + 1, single, ab);
-    }
+  int32_t pos = 0;
+  if (cv.w_taps <= kMaxBlockTaps)
+    for (; pos + kBlock <= outputs; pos += kBlock) cv.block6(pos, ab);
+  for (; pos < outputs; pos += 2) {  // the rest in pairs, row-major, straddling rows
+    const bool single = pos + 1 == outputs;  // odd last output: a pair with itself
+    cv.pair(pos, single ? pos : pos + 1, single, ab);
   }
 }
 

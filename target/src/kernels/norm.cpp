@@ -31,6 +31,23 @@ inline int32_t normalised_q11(int64_t v) {
 #endif
 }
 
+// normalised_q11(centred * inv) for inv >= 1 (the narrow forms; inv >= 1 always). On Arm the
+// rounding nudge 2^18 - [centred < 0] (half away from zero: the sign of v is that of centred) goes
+// in with the product (SMLAL), the high word is saturated to 18 bits (beyond them the quotient's
+// magnitude is at least 2^30 - 2^13, which SSAT maps to normalised_q11's saturation by sign), then
+// the quotient and SSAT: 7 instructions, no branch. test_kernels checks the norms on every core.
+inline int32_t normalised_q11_narrow(int32_t centred, int32_t inv) {
+#if defined(DPGA_KERNELS_SIMD32)
+  uint32_t lo = 0x40000u + static_cast<uint32_t>(centred >> 31);
+  int32_t hi = 0;
+  __asm__("smlal %[lo], %[hi], %[a], %[b]" : [lo] "+r"(lo), [hi] "+r"(hi) : [a] "r"(centred), [b] "r"(inv));
+  hi = __ssat(hi, 18);
+  return __ssat(static_cast<int32_t>((lo >> 19) | (static_cast<uint32_t>(hi) << 13)), 16);
+#else
+  return normalised_q11(static_cast<int64_t>(centred) * inv);
+#endif
+}
+
 // z gamma + beta saturated to int32 (|z gamma| <= 2^30, so this is fx::saturate_to_int32 of the
 // int64 sum).
 inline int32_t sat_add(int32_t a, int32_t b) {
@@ -149,7 +166,7 @@ void group_norm(const int8_t* in, int32_t len, int32_t channels, const NormParam
       if (narrow && lo == kOutMin && hi == kOutMax && norm_fast_scale(p, rq, c, &f)) {
         for (int32_t t = 0; t < len; ++t, x += channels, o += channels) {
           const int32_t centred = n32 * (*x - zp) - s1_32;
-          const int32_t z = normalised_q11(static_cast<int64_t>(centred) * inv32);
+          const int32_t z = normalised_q11_narrow(centred, inv32);
           *o = static_cast<Out>(saturate_out<Out>(detail::rescale_fast(f, z * gamma + beta), out_zp));
         }
         continue;
@@ -158,7 +175,7 @@ void group_norm(const int8_t* in, int32_t len, int32_t channels, const NormParam
         // The usual parameters: int32 product, no left shift, the output type's whole range.
         for (int32_t t = 0; t < len; ++t, x += channels, o += channels) {
           const int32_t centred = n32 * (*x - zp) - s1_32;
-          const int32_t z = normalised_q11(static_cast<int64_t>(centred) * inv32);
+          const int32_t z = normalised_q11_narrow(centred, inv32);
           *o = static_cast<Out>(saturate_out<Out>(detail::rescale_plain(rs, sat_add(z * gamma, beta)), out_zp));
         }
         continue;
@@ -167,7 +184,7 @@ void group_norm(const int8_t* in, int32_t len, int32_t channels, const NormParam
         int32_t z;
         if (narrow) {
           const int32_t centred = static_cast<int32_t>(n) * (*x - zp) - static_cast<int32_t>(s1);
-          z = normalised_q11(static_cast<int64_t>(centred) * static_cast<int32_t>(inv));
+          z = normalised_q11_narrow(centred, static_cast<int32_t>(inv));
         } else {
           const int64_t centred = n * (*x - zp) - s1;
           z = normalised_q11(centred * inv);
@@ -213,7 +230,7 @@ void layer_norm_rows_s8(const int8_t* in, int32_t rows, int32_t e, const NormPar
     detail::FastScale f;
     if (lo == -128 && hi == 127 && norm_fast_scale(p, rq, c, &f)) {
       for (int32_t r = 0; r < rows; ++r, x += e, o += e) {
-        const int32_t z = normalised_q11(static_cast<int64_t>(e * (*x - zp) - s1[r]) * inv[r]);
+        const int32_t z = normalised_q11_narrow(e * (*x - zp) - s1[r], inv[r]);
         *o = static_cast<int8_t>(detail::add_zero_point_sat8(detail::rescale_fast(f, z * gamma + beta), out_zp));
       }
       continue;
@@ -221,7 +238,7 @@ void layer_norm_rows_s8(const int8_t* in, int32_t rows, int32_t e, const NormPar
     const int32_t i = c * rq.channel_stride;
     const detail::Rescale rs = detail::make_rescale(rq.multiplier[i], rq.shift[i]);
     for (int32_t r = 0; r < rows; ++r, x += e, o += e) {
-      const int32_t z = normalised_q11(static_cast<int64_t>(e * (*x - zp) - s1[r]) * inv[r]);
+      const int32_t z = normalised_q11_narrow(e * (*x - zp) - s1[r], inv[r]);
       *o = static_cast<int8_t>(detail::add_zero_point_clamp(detail::rescale(rs, sat_add(z * gamma, beta)), out_zp, lo, hi));
     }
   }
