@@ -589,6 +589,22 @@ void test_maxpool_words() {
         }
     hash_bytes(o, static_cast<size_t>(q.oh * q.ow * 8));
   }
+  // 16 channels (the stem's width: its maxima held in registers), k3 s2 p1.
+  static int8_t in16[7 * 9 * 16], out16[4 * 5 * 16];
+  fill_s8(in16, sizeof in16, 96);
+  for (int32_t i = 0; i < 7 * 9 * 16; i += 11) in16[i] = static_cast<int8_t>(i % 2 == 0 ? -128 : 127);
+  maxpool2d_s8(in16, 7, 9, 16, 3, 3, 2, 2, 1, 1, 4, 5, out16);
+  for (int32_t oy = 0; oy < 4; ++oy)
+    for (int32_t ox = 0; ox < 5; ++ox)
+      for (int32_t c = 0; c < 16; ++c) {
+        int32_t m = -128;
+        for (int32_t ky = 0; ky < 3; ++ky)
+          for (int32_t kx = 0; kx < 3; ++kx) {
+            const int32_t iy = oy * 2 - 1 + ky, ix = ox * 2 - 1 + kx;
+            if (iy >= 0 && iy < 7 && ix >= 0 && ix < 9 && in16[(iy * 9 + ix) * 16 + c] > m) m = in16[(iy * 9 + ix) * 16 + c];
+          }
+        mismatches += out16[(oy * 5 + ox) * 16 + c] != m;
+      }
   DPGA_CHECK_EQ(mismatches, 0);
 }
 
@@ -818,6 +834,15 @@ void test_graph_ops() {
       const int32_t want = c < 2 ? sat8(sat32(int64_t{fx::requantize(a[t * 2 + c] - 1, 1 << 30, 1)} + 3))
                                  : sat8(sat32(int64_t{fx::requantize(b[t * 3 + c - 2] + 2, 1431655765, 0)} + 3));
       mismatches += cat[t * 5 + c] != want;
+    }
+  // Right shifts on both inputs: the rescale_fast form.
+  static int8_t cat_fast[5 * 5];
+  concat_s8(a, 1, 1 << 30, -1, 2, b, -2, 1431655765, -3, 3, 5, 3, cat_fast);
+  for (int32_t t = 0; t < 5; ++t)
+    for (int32_t c = 0; c < 5; ++c) {
+      const int32_t want = c < 2 ? sat8(sat32(int64_t{fx::requantize(a[t * 2 + c] - 1, 1 << 30, -1)} + 3))
+                                 : sat8(sat32(int64_t{fx::requantize(b[t * 3 + c - 2] + 2, 1431655765, -3)} + 3));
+      mismatches += cat_fast[t * 5 + c] != want;
     }
   head_q16(f, 7, 8, wh, hb, hm, hs, 2, kp);
   for (int32_t j = 0; j < 2; ++j) {

@@ -118,6 +118,18 @@ void concat_s8(const int8_t* a, int32_t zp_a, int32_t m_a, int32_t s_a, int32_t 
                int32_t m_b, int32_t s_b, int32_t cb, int32_t len, int32_t out_zero_point, int8_t* out) {
   const int32_t c_out = ca + cb;
   const detail::Rescale ra = detail::make_rescale(m_a, s_a), rb = detail::make_rescale(m_b, s_b);
+  // |x - zp| <= 128 + |zp| below 2^30 for both inputs: rescale_fast.
+  const bool small_zp = zp_a > -(1 << 29) && zp_a < (1 << 29) && zp_b > -(1 << 29) && zp_b < (1 << 29);
+  if (small_zp && detail::fast_scale_applies(m_a, s_a) && detail::fast_scale_applies(m_b, s_b)) {
+    const detail::FastScale fa = detail::make_fast_scale(m_a, s_a), fb = detail::make_fast_scale(m_b, s_b);
+    for (int32_t t = 0; t < len; ++t) {
+      for (int32_t c = 0; c < ca; ++c)
+        out[t * c_out + c] = out8(detail::rescale_fast(fa, a[t * ca + c] - zp_a), out_zero_point);
+      for (int32_t c = 0; c < cb; ++c)
+        out[t * c_out + ca + c] = out8(detail::rescale_fast(fb, b[t * cb + c] - zp_b), out_zero_point);
+    }
+    return;
+  }
   for (int32_t t = 0; t < len; ++t) {
     for (int32_t c = 0; c < ca; ++c)
       out[t * c_out + c] = out8(detail::rescale(ra, a[t * ca + c] - zp_a), out_zero_point);

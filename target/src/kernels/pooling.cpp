@@ -14,10 +14,13 @@ namespace {
 // byte where v >= m) + SEL (takes v there); the max does not depend on the order of the taps.
 constexpr int32_t kMaxPoolWords = 64;  // channels / 4 held per output pixel
 
+// kWords > 0: that many words per pixel as a constant (the running maxima stay in registers);
+// 0: c / 4 of them.
+template <int32_t kWords>
 void maxpool2d_s8_simd(const int8_t* in, int32_t in_h, int32_t in_w, int32_t c, int32_t k_h, int32_t k_w,
                        int32_t stride_h, int32_t stride_w, int32_t pad_top, int32_t pad_left, int32_t out_h,
                        int32_t out_w, int8_t* out) {
-  const int32_t words = c >> 2;
+  const int32_t words = kWords > 0 ? kWords : c >> 2;
   uint32_t m[kMaxPoolWords];
   for (int32_t oy = 0; oy < out_h; ++oy)
     for (int32_t ox = 0; ox < out_w; ++ox) {
@@ -46,8 +49,12 @@ void maxpool2d_s8(const int8_t* in, int32_t in_h, int32_t in_w, int32_t c, int32
                   int32_t stride_h, int32_t stride_w, int32_t pad_top, int32_t pad_left, int32_t out_h,
                   int32_t out_w, int8_t* out) {
 #if defined(DPGA_KERNELS_SIMD32)
+  if (c == 16) {  // the m7 stem's width
+    maxpool2d_s8_simd<4>(in, in_h, in_w, c, k_h, k_w, stride_h, stride_w, pad_top, pad_left, out_h, out_w, out);
+    return;
+  }
   if (c % 4 == 0 && c / 4 <= kMaxPoolWords) {
-    maxpool2d_s8_simd(in, in_h, in_w, c, k_h, k_w, stride_h, stride_w, pad_top, pad_left, out_h, out_w, out);
+    maxpool2d_s8_simd<0>(in, in_h, in_w, c, k_h, k_w, stride_h, stride_w, pad_top, pad_left, out_h, out_w, out);
     return;
   }
 #endif
