@@ -142,8 +142,8 @@ inline bool norm_fast_scale(const NormParams& p, const Requant& rq, int32_t c, d
 
 // Neither inlined nor cloned: group_norm_s8 and layer_norm_rows_s8's fallback share one copy (flash).
 template <typename Out>
-__attribute__((noinline, noclone)) void group_norm(const int8_t* in, int32_t len, int32_t channels, const NormParams& p,
-                                          const Requant& rq, Out* out) {
+__attribute__((noinline, noclone)) void group_norm(const int8_t* in, int32_t len, int32_t channels,
+                                                   const NormParams& p, const Requant& rq, Out* out) {
   const int32_t per_group = channels / p.groups;
   const int64_t n = static_cast<int64_t>(len) * per_group;
   const int32_t zp = p.in_zero_point;
