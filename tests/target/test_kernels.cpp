@@ -8,6 +8,7 @@
 #include "dpga_shared/gaussian.h"
 #include "dpga_shared/philox.h"
 #include "harness.h"
+#include "../../target/src/kernels/norm_internal.h"     // the encoder's multi-row layer norm
 #include "../../target/src/kernels/requant_internal.h"  // the kernels' fast requantize, checked below
 
 using namespace dpga;
@@ -129,6 +130,44 @@ void test_requantize_restated() {
   DPGA_CHECK_EQ(mismatches, 0);
 }
 
+// rescale_fast (SMMULR and the added-half rounding on Arm) against fx::requantize where it
+// applies: |acc| <= 2^30 - 1, shift in [-31, -1], multiplier != INT32_MIN; edge accumulators
+// (the bound, ties at every right shift: odd multiples of 2^(right - 1) after the product with
+// m = 2^30), edge multipliers (negative ones too), then Philox triples.
+void test_rescale_fast() {
+  const int32_t accs[] = {-(1 << 30) + 1, -(1 << 29), -65537, -3, -2, -1, 0, 1, 2, 3, 65537, 1 << 29, (1 << 30) - 1};
+  const int32_t mults[] = {fx::kInt32Min + 1, -(1 << 30), 0, 1, 1 << 30, (1 << 30) + 1, 0x5A827999, fx::kInt32Max};
+  int32_t mismatches = 0, checked = 0;
+  for (int32_t s = -31; s <= -1; ++s) {
+    for (int32_t m : mults) {
+      const detail::FastScale f = detail::make_fast_scale(m, s);
+      for (int32_t a : accs) mismatches += detail::rescale_fast(f, a) != fx::requantize(a, m, s);
+      // With m = 2^30 the product halves a, so a = 2 (2k + 1) 2^(right - 1) lands on a tie.
+      for (int32_t k = -3; k <= 3; ++k) {
+        const int64_t tie = 2 * (2 * k + 1) * (int64_t{1} << (-s - 1));
+        if (tie <= -(1 << 30) || tie >= (1 << 30)) continue;
+        const int32_t a = static_cast<int32_t>(tie);
+        for (int32_t d = -1; d <= 1; ++d) {
+          const detail::FastScale h = detail::make_fast_scale(1 << 30, s);
+          mismatches += detail::rescale_fast(h, a + d) != fx::requantize(a + d, 1 << 30, s);
+          ++checked;
+        }
+      }
+    }
+  }
+  for (uint64_t i = 0; i < 20000; ++i) {
+    const Philox4x32 b = philox_block(93, i, 1);
+    const int32_t a = static_cast<int32_t>(b.v[0] >> (2 + b.v[3] % 30u)) * ((b.v[3] & 32u) != 0 ? -1 : 1);
+    const int32_t m = (i & 1) != 0 ? static_cast<int32_t>((b.v[1] >> 1) | 0x40000000u)
+                                   : (static_cast<int32_t>(b.v[1]) == fx::kInt32Min ? 0 : static_cast<int32_t>(b.v[1]));
+    const int32_t s = -1 - static_cast<int32_t>(b.v[2] % 31u);
+    mismatches += detail::rescale_fast(detail::make_fast_scale(m, s), a) != fx::requantize(a, m, s);
+    ++checked;
+  }
+  DPGA_CHECK_EQ(mismatches, 0);
+  DPGA_CHECK(checked > 20000);
+}
+
 void test_conv2d() {
   static int8_t in[9 * 11 * 5], w[8 * 3 * 3 * 5], out[5 * 6 * 8];
   static int32_t bias[8];
@@ -186,8 +225,13 @@ int32_t conv2d_mismatches(const int8_t* in, int32_t zp, const Conv2dDims& d, con
 // (pairs straddling rows, a last single output), odd output channels, strides 1 and 2, 1-row
 // kernels (conv1d, whose padding columns are trimmed) with outputs that see only part of the
 // kernel, the largest tap count of that path (256 x 5 = 1280) and one past it (reference loop).
+// Six outputs at a time take the 6x1 blocks, row-major across rows: blocks straddling rows
+// (with padding rows, and a 1 x 3 kernel whose padding columns differ inside a block), then 1-5
+// outputs as pairs and a single, a 1x1 conv (linear layer), the blocks' largest tap count (640)
+// and one shape past it (pairs only); channel counts that
+// are not multiples of 4 on rows of 6 or more take the row-word blocks (stem-like shapes).
 void test_conv_pair_shapes() {
-  static int8_t in[8 * 264], w[7 * 5 * 264], out[35 * 7];
+  static int8_t in[8 * 264], w[7 * 5 * 264], out[64 * 8];
   static int32_t bias[7];
   struct Shape { int32_t in_h, in_w, in_c, out_c, k_h, k_w, stride, pad; };
   const Shape shapes[] = {
@@ -201,6 +245,16 @@ void test_conv_pair_shapes() {
       {1, 3, 264, 3, 1, 5, 1, 2}, // 1320 taps: past the paired paths
       {9, 11, 3, 6, 7, 7, 2, 3},  // the stem's shape (147 taps: a 3-tap tail), even channels
       {6, 6, 3, 5, 7, 7, 2, 3},   // odd channels, 9 outputs
+      {4, 13, 8, 5, 3, 3, 1, 1},  // 6x1: 8 blocks across rows of 13 + 4, padding rows, odd channels
+      {3, 5, 4, 3, 1, 3, 1, 1},   // 1 x 3 kernel, rows of 5: a block's column range over all six
+      {1, 17, 12, 3, 1, 5, 1, 2}, // conv1d of 17: blocks with padding columns, then 2 pairs + 1
+      {9, 16, 4, 4, 3, 3, 2, 1},  // stride 2, rows of 8: a block and a pair
+      {1, 14, 20, 5, 1, 1, 1, 0}, // 1x1 (a linear layer over 14 rows)
+      {1, 7, 128, 2, 1, 5, 1, 2}, // 640 taps: the blocks' limit
+      {1, 6, 160, 3, 1, 5, 1, 2}, // 800 taps: pairs only
+      {12, 17, 3, 5, 7, 7, 2, 3}, // the stem's kernel on rows of 9: row-word blocks, the last overlapping
+      {5, 9, 5, 3, 3, 3, 1, 1},   // 5 channels x 3 columns: 15-byte rows, 3 tail bytes each
+      {4, 6, 6, 7, 1, 3, 1, 0},   // 18-byte rows, 2 tail bytes, no padding
   };
   int32_t mismatches = 0;
   uint32_t stream = 60;
@@ -535,6 +589,22 @@ void test_maxpool_words() {
         }
     hash_bytes(o, static_cast<size_t>(q.oh * q.ow * 8));
   }
+  // 16 channels (the stem's width: its maxima held in registers), k3 s2 p1.
+  static int8_t in16[7 * 9 * 16], out16[4 * 5 * 16];
+  fill_s8(in16, sizeof in16, 96);
+  for (int32_t i = 0; i < 7 * 9 * 16; i += 11) in16[i] = static_cast<int8_t>(i % 2 == 0 ? -128 : 127);
+  maxpool2d_s8(in16, 7, 9, 16, 3, 3, 2, 2, 1, 1, 4, 5, out16);
+  for (int32_t oy = 0; oy < 4; ++oy)
+    for (int32_t ox = 0; ox < 5; ++ox)
+      for (int32_t c = 0; c < 16; ++c) {
+        int32_t m = -128;
+        for (int32_t ky = 0; ky < 3; ++ky)
+          for (int32_t kx = 0; kx < 3; ++kx) {
+            const int32_t iy = oy * 2 - 1 + ky, ix = ox * 2 - 1 + kx;
+            if (iy >= 0 && iy < 7 && ix >= 0 && ix < 9 && in16[(iy * 9 + ix) * 16 + c] > m) m = in16[(iy * 9 + ix) * 16 + c];
+          }
+        mismatches += out16[(oy * 5 + ox) * 16 + c] != m;
+      }
   DPGA_CHECK_EQ(mismatches, 0);
 }
 
@@ -681,6 +751,34 @@ void test_group_norm_paths() {
   DPGA_CHECK_EQ(mismatches, 0);
 }
 
+// layer_norm_rows_s8 against group_norm_s8 row by row: channels with rescale_fast and without
+// (large gamma / beta, a positive shift), the whole int8 range and a fused one, a zero point past
+// the narrow form and more rows than its statistics buffer (both fall back to group_norm).
+void test_layer_norm_rows() {
+  static int8_t in[300 * 8], want[300 * 24], got[300 * 24];
+  static int16_t gamma[24];
+  static int32_t beta[24];
+  struct Case { int32_t rows, e, zp, lo; };
+  const Case cases[] = {{5, 24, -3, -128}, {7, 16, 11, -20}, {4, 8, 300, -128}, {300, 8, 2, -128}};
+  int32_t mismatches = 0;
+  uint32_t stream = 94;
+  for (const Case& k : cases) {
+    fill_s8(in, static_cast<size_t>(k.rows * k.e), stream++);
+    for (int32_t c = 0; c < k.e; ++c) {
+      gamma[c] = static_cast<int16_t>(c % 5 == 4 ? 32767 - c : (c * 3001) % 4096 - 2048);
+      beta[c] = c % 7 == 6 ? 2100000000 - c : c * 1000 - 6000;
+      g_m[c] = static_cast<int32_t>(0x40000000u | (philox_block(72, static_cast<uint64_t>(c), 1).v[0] >> 2));
+      g_s[c] = c == 3 ? 1 : -12 - c % 3;
+    }
+    const NormParams p{k.zp, 1, 5000, gamma, beta};
+    const Requant rq{g_m, g_s, 1, -2, k.lo, 127};
+    for (int32_t r = 0; r < k.rows; ++r) group_norm_s8(in + r * k.e, 1, k.e, p, rq, want + r * k.e);
+    layer_norm_rows_s8(in, k.rows, k.e, p, rq, got);
+    for (int32_t i = 0; i < k.rows * k.e; ++i) mismatches += got[i] != want[i];
+  }
+  DPGA_CHECK_EQ(mismatches, 0);
+}
+
 int64_t rhaz64(int64_t x, int e) { return fx::rounding_divide_by_pot64(x, e); }
 int32_t sat32(int64_t v) { return v > 2147483647 ? 2147483647 : (v < -2147483647 - 1 ? -2147483647 - 1 : static_cast<int32_t>(v)); }
 int32_t sat8(int64_t v) { return v > 127 ? 127 : (v < -128 ? -128 : static_cast<int32_t>(v)); }
@@ -721,12 +819,30 @@ void test_graph_ops() {
   for (int32_t t = 0; t < 5; ++t)
     for (int32_t c = 0; c < 6; ++c)
       mismatches += y[t * 6 + c] != sat8(sat32(int64_t{fx::requantize(sat32(int64_t{sc[c]} * (h[t * 6 + c] - 4) + bc[c]), 1 << 30, -10)} - 1));
+  // A bias near INT32_MAX: the sum saturates, so not the rescale_fast form.
+  static int8_t y_saturating[5 * 6];
+  int32_t bc_large[6];
+  for (int32_t c = 0; c < 6; ++c) bc_large[c] = c == 5 ? 2147000000 : bc[c];
+  film_s8(h, 4, 5, 6, sc, bc_large, 1 << 30, -10, -1, y_saturating);
+  for (int32_t t = 0; t < 5; ++t)
+    for (int32_t c = 0; c < 6; ++c)
+      mismatches += y_saturating[t * 6 + c] !=
+                    sat8(sat32(int64_t{fx::requantize(sat32(int64_t{sc[c]} * (h[t * 6 + c] - 4) + bc_large[c]), 1 << 30, -10)} - 1));
   concat_s8(a, 1, 1 << 30, 1, 2, b, -2, 1431655765, 0, 3, 5, 3, cat);
   for (int32_t t = 0; t < 5; ++t)
     for (int32_t c = 0; c < 5; ++c) {
       const int32_t want = c < 2 ? sat8(sat32(int64_t{fx::requantize(a[t * 2 + c] - 1, 1 << 30, 1)} + 3))
                                  : sat8(sat32(int64_t{fx::requantize(b[t * 3 + c - 2] + 2, 1431655765, 0)} + 3));
       mismatches += cat[t * 5 + c] != want;
+    }
+  // Right shifts on both inputs: the rescale_fast form.
+  static int8_t cat_fast[5 * 5];
+  concat_s8(a, 1, 1 << 30, -1, 2, b, -2, 1431655765, -3, 3, 5, 3, cat_fast);
+  for (int32_t t = 0; t < 5; ++t)
+    for (int32_t c = 0; c < 5; ++c) {
+      const int32_t want = c < 2 ? sat8(sat32(int64_t{fx::requantize(a[t * 2 + c] - 1, 1 << 30, -1)} + 3))
+                                 : sat8(sat32(int64_t{fx::requantize(b[t * 3 + c - 2] + 2, 1431655765, -3)} + 3));
+      mismatches += cat_fast[t * 5 + c] != want;
     }
   head_q16(f, 7, 8, wh, hb, hm, hs, 2, kp);
   for (int32_t j = 0; j < 2; ++j) {
@@ -793,7 +909,7 @@ void test_graph_ops() {
   hash_bytes(act, sizeof act);
 }
 
-constexpr uint32_t kKernelsHash = 0xb6c2f16du;  // x86-64
+constexpr uint32_t kKernelsHash = 0x5a6d3f51u;  // x86-64
 
 }  // namespace
 
@@ -801,6 +917,7 @@ int main(int argc, char** argv) {
   test_requantize_restated();
   test_isqrt_split();
   test_divide_u64_u32();
+  test_rescale_fast();
   test_conv2d();
   test_conv_pair_shapes();
   test_odd_shapes();
@@ -815,6 +932,7 @@ int main(int argc, char** argv) {
   test_maxpool_words();
   test_norms();
   test_group_norm_paths();
+  test_layer_norm_rows();
   test_graph_ops();
 #if defined(__linux__)
   if (argc > 1 && argv[1][0] == '-') {

@@ -20,14 +20,15 @@ namespace {
 // Same integer sums as the reference loop in conv2d_s8 (test_kernels checks both against naive
 // loops on every architecture).
 
-// Writes one output's words of the interleaved layout ({x02, x13} at dst[4g], dst[4g + 1]) for
-// `groups` groups of 4 channels of the pixel at px, or zeros where px is null (padding).
-inline void pixel_pairs(const int8_t* px, uint32_t zp_pair, int32_t groups, uint32_t* dst) {
+// Writes one output's words of the interleaved layout ({x02, x13} at dst[0], dst[1], then
+// every `step` words: 4 for the 2x2 loop's two outputs, 12 for the 6x1 loop's six) for `groups`
+// groups of 4 channels of the pixel at px, or zeros where px is null (padding).
+inline void pixel_pairs(const int8_t* px, uint32_t zp_pair, int32_t groups, uint32_t* dst, int32_t step = 4) {
   if (px == nullptr) {
-    for (int32_t g = 0; g < groups; ++g, dst += 4) dst[0] = dst[1] = 0;
+    for (int32_t g = 0; g < groups; ++g, dst += step) dst[0] = dst[1] = 0;
     return;
   }
-  for (int32_t g = 0; g < groups; ++g, dst += 4, px += 4) {
+  for (int32_t g = 0; g < groups; ++g, dst += step, px += 4) {
     uint32_t v;
     memcpy(&v, px, 4);
     dst[0] = __ssub16(__sxtb16(v), zp_pair);
@@ -65,6 +66,12 @@ struct OutStage {
   bool short_form(const detail::Rescale& r0, const detail::Rescale& r1) const {
     return lo == -128 && hi == 127 && detail::rescale_is_plain(r0) && detail::rescale_is_plain(r1);
   }
+  // The output stage through rescale_fast: the whole int8 range (SSAT) or the fused range.
+  int8_t fast_s8(int32_t acc, const detail::FastScale& f, bool full) const {
+    const int32_t v = detail::rescale_fast(f, acc);
+    return static_cast<int8_t>(full ? detail::add_zero_point_sat8(v, zero_point)
+                                    : detail::add_zero_point_clamp(v, zero_point, lo, hi));
+  }
   void store_2x2(const int32_t acc[4], int32_t oc, bool single, int8_t* oa, int8_t* ob) const {
     const detail::Rescale r0 = rescale_of(oc), r1 = rescale_of(oc + 1);
     store_2x2(acc, r0, r1, short_form(r0, r1), oc, single, oa, ob);
@@ -89,66 +96,166 @@ struct OutStage {
   }
 };
 
+// Each channel's output stage, decided once per call: rescale_fast where its shift allows and
+// no accumulator can reach 2^30 (|bias| + taps (128 + |zp|) 128 below it: |x - zp| <= 128 + |zp|,
+// |w| <= 128), else the general stage from the Requant.
+constexpr int32_t kMaxScaledChannels = 256;
+struct ChannelStages {
+  detail::FastScale fast[kMaxScaledChannels];
+  bool is_fast[kMaxScaledChannels];
+  int32_t count;  // channels with an entry (0 past kMaxScaledChannels: all general)
+  bool full;      // the whole int8 range: SSAT instead of the clamp
+
+  ChannelStages(const OutStage& os, const int32_t* bias, int32_t channels, int32_t taps, int32_t in_zero_point) {
+    count = channels <= kMaxScaledChannels ? channels : 0;
+    full = os.lo == -128 && os.hi == 127;
+    const uint64_t x_max = 128u + static_cast<uint64_t>(in_zero_point < 0 ? -static_cast<int64_t>(in_zero_point)
+                                                                           : in_zero_point);
+    const uint64_t sum_max = static_cast<uint64_t>(taps) * x_max * 128u;
+    for (int32_t c = 0; c < count; ++c) {
+      const int32_t i = c * os.channel_stride;
+      const int64_t b = bias != nullptr ? bias[c] : 0;
+      const uint64_t bound = static_cast<uint64_t>(b < 0 ? -b : b) + sum_max;
+      is_fast[c] = detail::fast_scale_applies(os.multiplier[i], os.shift[i]) && bound <= detail::kFastScaleBound;
+      if (is_fast[c]) fast[c] = detail::make_fast_scale(os.multiplier[i], os.shift[i]);
+    }
+  }
+  bool fast_at(int32_t c) const { return c < count && is_fast[c]; }
+
+  // Outputs o[0], o[stride], ..., o[(n - 1) stride] of channel c.
+  void store(const OutStage& os, const int32_t* acc, int32_t n, int32_t c, int8_t* o, int32_t stride) const {
+    if (fast_at(c)) {
+      const detail::FastScale f = fast[c];
+      if (full) {
+        for (int32_t j = 0; j < n; ++j)
+          o[j * stride] = static_cast<int8_t>(detail::add_zero_point_sat8(detail::rescale_fast(f, acc[j]), os.zero_point));
+      } else {
+        for (int32_t j = 0; j < n; ++j) o[j * stride] = os.fast_s8(acc[j], f, false);
+      }
+      return;
+    }
+    const detail::Rescale r = os.rescale_of(c);
+    for (int32_t j = 0; j < n; ++j) o[j * stride] = os.s8(acc[j], r);
+  }
+  // The 2x2 loop's {A.c0, A.c1, B.c0, B.c1}; B skipped for a single output.
+  void store_2x2(const OutStage& os, const int32_t acc[4], int32_t oc, bool single, int8_t* oa, int8_t* ob) const {
+    if (fast_at(oc) && fast_at(oc + 1)) {
+      const detail::FastScale f0 = fast[oc], f1 = fast[oc + 1];
+      oa[oc] = os.fast_s8(acc[0], f0, full);
+      oa[oc + 1] = os.fast_s8(acc[1], f1, full);
+      if (!single) {
+        ob[oc] = os.fast_s8(acc[2], f0, full);
+        ob[oc + 1] = os.fast_s8(acc[3], f1, full);
+      }
+      return;
+    }
+    os.store_2x2(acc, oc, single, oa, ob);
+  }
+};
 
 // in_c % 4 == 0 (every m7 layer but the stem): each group of 4 taps is 4 channels of one pixel,
 // so the patches go straight from the input words into interleaved SMLAD pairs (no byte patch),
-// and taps that are padding for both outputs of a pair are not computed at all: kernel rows
-// outside the image for both, and for 1-row kernels (conv1d) also the columns.
-constexpr int32_t kMaxC4Taps = 1280;  // the largest m7 U-Net conv: 256 channels x 5 taps
+// and taps that are padding for every output of a block are not computed at all: kernel rows
+// outside the image, and for 1-row kernels (conv1d) also the columns. Outputs go 6 at a time
+// through the 6x1 loop (one weight word for six outputs), in row-major order across rows; the
+// last outputs % 6 in pairs through the 2x2 loop.
+constexpr int32_t kMaxC4Taps = 1280;   // the largest m7 U-Net conv: 256 channels x 5 taps
+constexpr int32_t kBlock = 6;          // outputs of the 6x1 loop
+constexpr int32_t kMaxBlockTaps = 640;  // 6x1 blocks up to 640 taps (the encoder's largest: 576)
+// Words of the interleaved pairs: one per tap for two outputs, three per tap for six.
+constexpr int32_t kC4Words = kMaxC4Taps > 3 * kMaxBlockTaps ? kMaxC4Taps : 3 * kMaxBlockTaps;
 
-void conv2d_s8_c4(const int8_t* in, int32_t in_zero_point, const Conv2dDims& d, const int8_t* weights,
-                  const int32_t* bias, const Requant& rq, int8_t* out) {
-  uint32_t ab[kMaxC4Taps];  // two outputs' pairs: taps words
-  const OutStage os(rq);
-  const uint32_t zp_pair = (static_cast<uint32_t>(in_zero_point) & 0xFFFFu) | (static_cast<uint32_t>(in_zero_point) << 16);
-  const int32_t groups_per_pixel = d.in_c >> 2, w_taps = d.k_h * d.k_w * d.in_c;
-  const int32_t outputs = d.out_h * d.out_w;
-  // The channels' rescales once per call instead of once per output pair.
-  constexpr int32_t kMaxScaledChannels = 256;
-  detail::Rescale scales[kMaxScaledChannels];
-  bool short_pairs[kMaxScaledChannels / 2];
-  const bool scaled = d.out_c <= kMaxScaledChannels;
-  for (int32_t c = 0; scaled && c < d.out_c; ++c) scales[c] = os.rescale_of(c);
-  for (int32_t c = 0; scaled && c + 2 <= d.out_c; c += 2) short_pairs[c / 2] = os.short_form(scales[c], scales[c + 1]);
-  for (int32_t pos = 0; pos < outputs; pos += 2) {
-    const bool single = pos + 1 == outputs;  // odd last output: computed as a pair with itself
-    const int32_t oya = pos / d.out_w, oxa = pos % d.out_w;
-    const int32_t oyb = single ? oya : (pos + 1) / d.out_w, oxb = single ? oxa : (pos + 1) % d.out_w;
-    int32_t ya_lo, ya_hi, yb_lo, yb_hi;
-    valid_taps(oya, d.stride_h, d.pad_top, d.k_h, d.in_h, &ya_lo, &ya_hi);
-    valid_taps(oyb, d.stride_h, d.pad_top, d.k_h, d.in_h, &yb_lo, &yb_hi);
-    const int32_t ky0 = ya_lo < yb_lo ? ya_lo : yb_lo, ky1 = ya_hi > yb_hi ? ya_hi : yb_hi;
-    int32_t kx0 = 0, kx1 = d.k_w;
-    if (d.k_h == 1) {  // one kernel row: trimmed columns keep the weights contiguous
-      int32_t xa_lo, xa_hi, xb_lo, xb_hi;
-      valid_taps(oxa, d.stride_w, d.pad_left, d.k_w, d.in_w, &xa_lo, &xa_hi);
-      valid_taps(oxb, d.stride_w, d.pad_left, d.k_w, d.in_w, &xb_lo, &xb_hi);
-      kx0 = xa_lo < xb_lo ? xa_lo : xb_lo;
-      kx1 = xa_hi > xb_hi ? xa_hi : xb_hi;
+struct C4Conv {
+  const int8_t* in;
+  const Conv2dDims& d;
+  const int8_t* weights;
+  const int32_t* bias;
+  const OutStage& os;
+  uint32_t zp_pair;
+  int32_t groups_per_pixel, w_taps;
+  const ChannelStages& stages;
+  int8_t* out;
+
+  // The union of the valid kernel rows [ky0, ky1) and columns [kx0, kx1) of a block's first and
+  // last outputs, which covers those between them (columns trimmed only for 1-row kernels, which
+  // keeps the weights contiguous); taps invalid for one output of the block read as zeros.
+  void tap_range(int32_t oy_first, int32_t oy_last, int32_t ox_first, int32_t ox_last, int32_t* ky0, int32_t* ky1,
+                 int32_t* kx0, int32_t* kx1) const {
+    int32_t lo, hi, lo2, hi2;
+    valid_taps(oy_first, d.stride_h, d.pad_top, d.k_h, d.in_h, &lo, &hi);
+    valid_taps(oy_last, d.stride_h, d.pad_top, d.k_h, d.in_h, &lo2, &hi2);
+    *ky0 = lo < lo2 ? lo : lo2;
+    *ky1 = hi > hi2 ? hi : hi2;
+    *kx0 = 0;
+    *kx1 = d.k_w;
+    if (d.k_h == 1) {
+      valid_taps(ox_first, d.stride_w, d.pad_left, d.k_w, d.in_w, &lo, &hi);
+      valid_taps(ox_last, d.stride_w, d.pad_left, d.k_w, d.in_w, &lo2, &hi2);
+      *kx0 = lo < lo2 ? lo : lo2;
+      *kx1 = hi > hi2 ? hi : hi2;
     }
+  }
+  const int8_t* pixel(int32_t oy, int32_t ox, int32_t ky, int32_t kx) const {
+    const int32_t iy = oy * d.stride_h - d.pad_top + ky, ix = ox * d.stride_w - d.pad_left + kx;
+    return iy >= 0 && iy < d.in_h && ix >= 0 && ix < d.in_w ? in + (iy * d.in_w + ix) * d.in_c : nullptr;
+  }
+
+  // Outputs pos .. pos + 5 (row-major, possibly across rows) through the 6x1 loop: the union of
+  // their valid kernel rows (from the first and last output's, rows being monotonic) and, for
+  // 1-row kernels, columns (over all six: across a row end the columns are not monotonic).
+  void block6(int32_t pos, uint32_t* ab) const {
+    int32_t oy[kBlock], ox[kBlock];
+    for (int32_t j = 0; j < kBlock; ++j) {
+      oy[j] = (pos + j) / d.out_w;
+      ox[j] = (pos + j) % d.out_w;
+    }
+    int32_t ky0, ky1, kx0, kx1;
+    tap_range(oy[0], oy[kBlock - 1], ox[0], ox[kBlock - 1], &ky0, &ky1, &kx0, &kx1);
+    if (d.k_h == 1)
+      for (int32_t j = 1; j + 1 < kBlock; ++j) {
+        int32_t lo, hi;
+        valid_taps(ox[j], d.stride_w, d.pad_left, d.k_w, d.in_w, &lo, &hi);
+        kx0 = lo < kx0 ? lo : kx0;
+        kx1 = hi > kx1 ? hi : kx1;
+      }
     int32_t groups = 0;
     for (int32_t ky = ky0; ky < ky1; ++ky)
-      for (int32_t kx = kx0; kx < kx1; ++kx) {
-        const int32_t iya = oya * d.stride_h - d.pad_top + ky, ixa = oxa * d.stride_w - d.pad_left + kx;
-        const int32_t iyb = oyb * d.stride_h - d.pad_top + ky, ixb = oxb * d.stride_w - d.pad_left + kx;
-        const bool ina = iya >= 0 && iya < d.in_h && ixa >= 0 && ixa < d.in_w;
-        const bool inb = iyb >= 0 && iyb < d.in_h && ixb >= 0 && ixb < d.in_w;
+      for (int32_t kx = kx0; kx < kx1; ++kx, groups += groups_per_pixel)
+        for (int32_t j = 0; j < kBlock; ++j)
+          pixel_pairs(pixel(oy[j], ox[j], ky, kx), zp_pair, groups_per_pixel, ab + 12 * groups + 2 * j, 12);
+    const int8_t* w0 = weights + (ky0 * d.k_w + kx0) * d.in_c;
+    int8_t* o = out + pos * d.out_c;
+    for (int32_t oc = 0; oc < d.out_c; ++oc, ++o) {
+      int32_t acc[kBlock];
+      const int32_t b = bias != nullptr ? bias[oc] : 0;
+      for (int32_t j = 0; j < kBlock; ++j) acc[j] = b;
+      detail::dot6x1_groups(ab, groups, w0 + oc * w_taps, acc);
+      stages.store(os, acc, kBlock, oc, o, d.out_c);
+    }
+  }
+
+  // Outputs pos_a and pos_b (row-major indices; pos_b = pos_a when single) through the 2x2 loop.
+  void pair(int32_t pos_a, int32_t pos_b, bool single, uint32_t* ab) const {
+    const int32_t oya = pos_a / d.out_w, oxa = pos_a % d.out_w, oyb = pos_b / d.out_w, oxb = pos_b % d.out_w;
+    int32_t ky0, ky1, kx0, kx1;
+    tap_range(oya, oyb, oxa, oxb, &ky0, &ky1, &kx0, &kx1);
+    int32_t groups = 0;
+    for (int32_t ky = ky0; ky < ky1; ++ky)
+      for (int32_t kx = kx0; kx < kx1; ++kx, groups += groups_per_pixel) {
         uint32_t* dst = ab + 4 * groups;
-        pixel_pairs(ina ? in + (iya * d.in_w + ixa) * d.in_c : nullptr, zp_pair, groups_per_pixel, dst);
-        pixel_pairs(inb ? in + (iyb * d.in_w + ixb) * d.in_c : nullptr, zp_pair, groups_per_pixel, dst + 2);
-        groups += groups_per_pixel;
+        pixel_pairs(pixel(oya, oxa, ky, kx), zp_pair, groups_per_pixel, dst);
+        pixel_pairs(pixel(oyb, oxb, ky, kx), zp_pair, groups_per_pixel, dst + 2);
       }
     const int8_t* w0 = weights + (ky0 * d.k_w + kx0) * d.in_c;
-    int8_t* oa = out + pos * d.out_c;
-    int8_t* ob = oa + d.out_c;
+    int8_t* oa = out + pos_a * d.out_c;
+    int8_t* ob = out + pos_b * d.out_c;
     int32_t oc = 0;
     for (; oc + 2 <= d.out_c; oc += 2) {
       int32_t acc[4];
       acc[0] = acc[2] = bias != nullptr ? bias[oc] : 0;
       acc[1] = acc[3] = bias != nullptr ? bias[oc + 1] : 0;
       detail::dot2x2_groups(ab, groups, w0 + oc * w_taps, w_taps, acc);
-      if (scaled) os.store_2x2(acc, scales[oc], scales[oc + 1], short_pairs[oc / 2], oc, single, oa, ob);
-      else os.store_2x2(acc, oc, single, oa, ob);
+      stages.store_2x2(os, acc, oc, single, oa, ob);
     }
     if (oc < d.out_c) {  // odd last channel: one weight row against both patches
       int32_t a = bias != nullptr ? bias[oc] : 0, b = a;
@@ -166,6 +273,33 @@ void conv2d_s8_c4(const int8_t* in, int32_t in_zero_point, const Conv2dDims& d, 
       oa[oc] = os.s8(a, r);
       if (!single) ob[oc] = os.s8(b, r);
     }
+  }
+
+};
+
+void conv2d_s8_c4(const int8_t* in, int32_t in_zero_point, const Conv2dDims& d, const int8_t* weights,
+                  const int32_t* bias, const Requant& rq, int8_t* out) {
+  uint32_t ab[kC4Words];  // the interleaved pairs of two outputs (2x2) or six (6x1)
+  const OutStage os(rq);
+  const int32_t w_taps = d.k_h * d.k_w * d.in_c;
+  const ChannelStages stages(os, bias, d.out_c, w_taps, in_zero_point);
+  const C4Conv cv{in,
+                  d,
+                  weights,
+                  bias,
+                  os,
+                  (static_cast<uint32_t>(in_zero_point) & 0xFFFFu) | (static_cast<uint32_t>(in_zero_point) << 16),
+                  d.in_c >> 2,
+                  w_taps,
+                  stages,
+                  out};
+  const int32_t outputs = d.out_h * d.out_w;
+  int32_t pos = 0;
+  if (cv.w_taps <= kMaxBlockTaps)
+    for (; pos + kBlock <= outputs; pos += kBlock) cv.block6(pos, ab);
+  for (; pos < outputs; pos += 2) {  // the rest in pairs, row-major, straddling rows
+    const bool single = pos + 1 == outputs;  // odd last output: a pair with itself
+    cv.pair(pos, single ? pos : pos + 1, single, ab);
   }
 }
 
@@ -233,10 +367,10 @@ void conv2d_s8_bytes(const int8_t* in, int32_t in_zero_point, const Conv2dDims& 
   const int32_t taps = d.k_h * d.k_w * d.in_c, groups_floor = taps >> 2, groups = (taps + 3) >> 2;
   const int32_t outputs = d.out_h * d.out_w;
   // The channels' rescales once per call (the stem has 16 channels).
-  constexpr int32_t kMaxScaledChannels = 64;
-  detail::Rescale scales[kMaxScaledChannels];
-  bool short_pairs[kMaxScaledChannels / 2];
-  const bool scaled = d.out_c <= kMaxScaledChannels;
+  constexpr int32_t kMaxByteChannels = 64;
+  detail::Rescale scales[kMaxByteChannels];
+  bool short_pairs[kMaxByteChannels / 2];
+  const bool scaled = d.out_c <= kMaxByteChannels;
   for (int32_t c = 0; scaled && c < d.out_c; ++c) scales[c] = os.rescale_of(c);
   for (int32_t c = 0; scaled && c + 2 <= d.out_c; c += 2) short_pairs[c / 2] = os.short_form(scales[c], scales[c + 1]);
   for (int32_t pos = 0; pos < outputs; pos += 2) {
@@ -282,6 +416,111 @@ void conv2d_s8_bytes(const int8_t* in, int32_t in_zero_point, const Conv2dDims& 
   }
 }
 
+// in_c % 4 != 0 with rows of at least 6 outputs (the stem: 3 channels x 7 columns, stride 2):
+// each kernel row (k_w x in_c bytes, contiguous in the input and the weights) splits into its
+// whole words, which convert straight from the input into SMLAD pairs (no byte patch), and its
+// last row % 4 bytes, which all rows' together fill the last groups (the stem: 7 x 5 words + 7
+// bytes = 37 groups, as many as taps / 4 rounded up). The weights are reordered the same way, in
+// a copy on the stack (zero weights fill the last group). The input zero point moves into the
+// bias, sum (x - zp) w = sum x w - zp sum w (the same int32: SMLAD and these sums wrap modulo
+// 2^32 and the reference's sum fits int32), so pairs are the raw bytes and padding pixels read as
+// zp. Six outputs of a row at a time (6x1 loop); a row's last block starts at out_w - 6 and
+// recomputes outputs of the one before.
+constexpr int32_t kMaxRowBytes = 32;      // one kernel row (the stem: 21)
+constexpr int32_t kMaxTailBytes = 32;     // the rows' last row % 4 bytes together (the stem: 7)
+constexpr int32_t kMaxRowGroups = 64;     // groups of 4 taps (the stem: 37)
+constexpr int32_t kMaxRowWeights = 4096;  // the reordered weight copy (the stem: 16 x 37 x 4 = 2368)
+constexpr int32_t kMaxRowChannels = 64;
+
+struct RowLayout {
+  int32_t row, row_words, rem, tail_words, groups;
+  explicit RowLayout(const Conv2dDims& d)
+      : row(d.k_w * d.in_c), row_words(row >> 2), rem(row & 3), tail_words((d.k_h * rem + 3) >> 2),
+        groups(d.k_h * row_words + tail_words) {}
+};
+
+bool rows_path_fits(const Conv2dDims& d) {
+  const RowLayout l(d);
+  return d.out_w >= kBlock && d.out_c <= kMaxRowChannels && l.row <= kMaxRowBytes && d.k_h * l.rem <= kMaxTailBytes &&
+         l.groups <= kMaxRowGroups && d.out_c * 4 * l.groups <= kMaxRowWeights;
+}
+
+// Six outputs' words of the interleaved layout (12 per group) from `words` input words at src.
+inline void raw_pairs(const int8_t* src, int32_t words, uint32_t* dst) {
+  for (int32_t i = 0; i < words; ++i, src += 4, dst += 12) {
+    uint32_t v;
+    memcpy(&v, src, 4);
+    dst[0] = __sxtb16(v);
+    dst[1] = detail::sxtb16_ror8(v);
+  }
+}
+
+void conv2d_s8_rows(const int8_t* in, int32_t in_zero_point, const Conv2dDims& d, const int8_t* weights,
+                    const int32_t* bias, const Requant& rq, int8_t* out) {
+  alignas(4) int8_t packed[kMaxRowWeights];  // per channel: each row's words, then the tail bytes
+  uint32_t ab[12 * kMaxRowGroups];
+  int32_t folded_bias[kMaxRowChannels];
+  const OutStage os(rq);
+  const ChannelStages stages(os, bias, d.out_c, d.k_h * d.k_w * d.in_c, in_zero_point);
+  const RowLayout l(d);
+  const int32_t words_bytes = 4 * l.row_words, channel_bytes = 4 * l.groups;
+  const int8_t zp8 = static_cast<int8_t>(in_zero_point);
+  const uint32_t zp = static_cast<uint32_t>(in_zero_point);
+  const uint32_t zp_pair = (zp & 0xFFFFu) | (zp << 16);
+  for (int32_t oc = 0; oc < d.out_c; ++oc) {
+    int8_t* dst = packed + oc * channel_bytes;
+    for (int32_t i = 0; i < channel_bytes; ++i) dst[i] = 0;
+    uint32_t sum = 0;
+    for (int32_t ky = 0; ky < d.k_h; ++ky) {
+      const int8_t* w = weights + (oc * d.k_h + ky) * l.row;
+      for (int32_t i = 0; i < l.row; ++i) {
+        const int32_t at = i < words_bytes ? ky * words_bytes + i : d.k_h * words_bytes + ky * l.rem + i - words_bytes;
+        dst[at] = w[i];
+        sum += static_cast<uint32_t>(static_cast<int32_t>(w[i]));
+      }
+    }
+    const uint32_t b = bias != nullptr ? static_cast<uint32_t>(bias[oc]) : 0u;
+    folded_bias[oc] = static_cast<int32_t>(b - zp * sum);
+  }
+  for (int32_t oy = 0; oy < d.out_h; ++oy)
+    for (int32_t bx = 0; bx < d.out_w; bx += kBlock) {
+      const int32_t ox0 = bx + kBlock <= d.out_w ? bx : d.out_w - kBlock;
+      for (int32_t j = 0; j < kBlock; ++j) {
+        const int32_t ix0 = (ox0 + j) * d.stride_w - d.pad_left;
+        alignas(4) int8_t tail[kMaxTailBytes + 4];
+        for (int32_t i = 0; i < 4 * l.tail_words; ++i) tail[i] = zp8;  // rows' tails (zp in the unused bytes)
+        for (int32_t ky = 0; ky < d.k_h; ++ky) {
+          uint32_t* dst = ab + 12 * ky * l.row_words + 2 * j;
+          const int32_t iy = oy * d.stride_h - d.pad_top + ky;
+          if (iy < 0 || iy >= d.in_h) {  // a padding row: zp everywhere (the tail already is)
+            for (int32_t i = 0; i < l.row_words; ++i, dst += 12) dst[0] = dst[1] = zp_pair;
+            continue;
+          }
+          const int8_t* src = in + (iy * d.in_w + ix0) * d.in_c;
+          alignas(4) int8_t bytes[kMaxRowBytes];
+          if (ix0 < 0 || ix0 + d.k_w > d.in_w) {  // the row with its padding pixels as zp
+            for (int32_t i = 0; i < l.row; ++i) bytes[i] = zp8;
+            for (int32_t kx = 0; kx < d.k_w; ++kx) {
+              const int32_t ix = ix0 + kx;
+              if (ix >= 0 && ix < d.in_w) memcpy(bytes + kx * d.in_c, in + (iy * d.in_w + ix) * d.in_c, size_t(d.in_c));
+            }
+            src = bytes;
+          }
+          raw_pairs(src, l.row_words, dst);
+          for (int32_t i = 0; i < l.rem; ++i) tail[ky * l.rem + i] = src[words_bytes + i];
+        }
+        raw_pairs(tail, l.tail_words, ab + 12 * d.k_h * l.row_words + 2 * j);
+      }
+      int8_t* o = out + (oy * d.out_w + ox0) * d.out_c;
+      for (int32_t oc = 0; oc < d.out_c; ++oc, ++o) {
+        int32_t acc[kBlock];
+        for (int32_t j = 0; j < kBlock; ++j) acc[j] = folded_bias[oc];
+        detail::dot6x1_groups(ab, l.groups, packed + oc * channel_bytes, acc);
+        stages.store(os, acc, kBlock, oc, o, d.out_c);
+      }
+    }
+}
+
 // Transposed conv1d, in_c % 4 == 0, in gather form on the 2x2 path: output t takes the taps j
 // with (t + pad - j) divisible by the stride, from input i = (t + pad - j) / stride (none where i
 // is outside). Outputs t and t + stride use the same taps from inputs i and i + 1, so they are
@@ -295,6 +534,7 @@ void conv_transpose1d_s8_c4(const int8_t* in, int32_t in_zero_point, int32_t in_
   const OutStage os(rq);
   const uint32_t zp_pair = (static_cast<uint32_t>(in_zero_point) & 0xFFFFu) | (static_cast<uint32_t>(in_zero_point) << 16);
   const int32_t groups = in_c >> 2, w_row = k * in_c;
+  const ChannelStages stages(os, bias, out_c, in_c * ((k + stride - 1) / stride), in_zero_point);
   for (int32_t r = 0; r < stride && r < out_len; ++r)
     for (int32_t ta = r; ta < out_len; ta += 2 * stride) {
       const int32_t tb = ta + stride;
@@ -319,7 +559,7 @@ void conv_transpose1d_s8_c4(const int8_t* in, int32_t in_zero_point, int32_t in_
         acc[1] = acc[3] = bias != nullptr ? bias[oc + 1] : 0;
         for (int32_t sgm = 0; sgm < segments; ++sgm)
           detail::dot2x2_groups(ab + 4 * groups * sgm, groups, weights + oc * w_row + taps[sgm] * in_c, w_row, acc);
-        os.store_2x2(acc, oc, single, oa, ob);
+        stages.store_2x2(os, acc, oc, single, oa, ob);
       }
       if (oc < out_c) {  // odd last channel
         int32_t a = bias != nullptr ? bias[oc] : 0, b = a;
@@ -350,6 +590,10 @@ void conv2d_s8(const int8_t* in, int32_t in_zero_point, const Conv2dDims& d, con
 #if defined(DPGA_KERNELS_SIMD32)
   if (d.in_c % 4 == 0 && d.k_h * d.k_w * d.in_c <= kMaxC4Taps) {
     conv2d_s8_c4(in, in_zero_point, d, weights, bias, rq, out);
+    return;
+  }
+  if (in_zero_point >= -128 && in_zero_point <= 127 && rows_path_fits(d)) {
+    conv2d_s8_rows(in, in_zero_point, d, weights, bias, rq, out);
     return;
   }
   if (d.k_h * d.k_w * d.in_c <= kMaxByteTaps && in_zero_point >= -128 && in_zero_point <= 127) {
