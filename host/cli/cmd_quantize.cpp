@@ -24,7 +24,7 @@ using namespace dpga;
 
 struct Args {
   std::string ckpt, data, out, header, name = "kDpgaModel", config = "models/configs/m7.json", task;
-  int calib = 48, heldout = 16;
+  int calib = 48, heldout = 16, int16_select = 32, int16_max = fmt::kMaxWideTensors;
   double range_percentile = 100.0;
   long long random_init = -1;
   bool raw_weights = false, json = false;
@@ -114,7 +114,11 @@ void run() {
     held = windows(eps, cfg, true, args.heldout);
   }
   Progress bar("quantize", 3, !args.json);
-  quant::QuantizedModel m = quant::quantize_model(*net, sn, an, calib, task, args.range_percentile);
+  quant::WideOptions wide;
+  wide.select_samples = args.int16_select;
+  wide.max_tensors = args.int16_max;
+  quant::WideReport wide_report;
+  quant::QuantizedModel m = quant::quantize_model(*net, sn, an, calib, task, args.range_percentile, wide, &wide_report);
   if (!eps.empty()) {
     const data::Episode& e0 = eps[0];
     for (int c = 0; c < dims.cameras; ++c)
@@ -140,11 +144,19 @@ void run() {
                       {"arena_bytes", fmt::arena_bytes(dims)},
                       {"variant", policy::variant_name(net->variant())},
                       {"calibration_samples", calib.size()},
-                      {"report", r.to_json()}};
+                      {"report", r.to_json()},
+                      {"int16_choice", wide_report.to_json()}};
   if (args.json) {
     std::printf("%s\n", j.dump(2).c_str());
   } else {
     std::printf("wrote %s (%zu bytes, arena %u bytes)\n", args.out.c_str(), blob.size(), fmt::arena_bytes(dims));
+    if (wide_report.samples > 0) {
+      std::string chosen;
+      for (const quant::WideCandidate& c : wide_report.candidates)
+        if (c.chosen) chosen += (chosen.empty() ? "" : ", ") + c.name;
+      std::printf("int16 tensors (measured on %d calibration samples: action RMS %.4f all int8 -> %.4f): %s\n",
+                  wide_report.samples, wide_report.rms_int8, wide_report.rms_chosen, chosen.empty() ? "none" : chosen.c_str());
+    }
     std::printf("float vs integer on %d held-out samples: keypoints %.3f px mean (max %.3f; goal <= 1.0), "
                 "DDIM actions RMS %.4f normalized (max %.4f; goal <= 0.03), first-step eps RMS %.4f\n",
                 r.samples, r.kp_mean_px, r.kp_max_px, r.action_rms, r.action_max, r.eps_rms_first);
@@ -166,6 +178,11 @@ cli::Command quantize_command("quantize", "quantize a checkpoint into a .dpga mo
                  "clip activation ranges to this central percentile of the calibration values (100 = min/max)")
       ->check(CLI::Range(50.0, 100.0));
   app.add_flag("--raw-weights", args.raw_weights, "use the raw weights instead of the EMA weights");
+  app.add_option("--int16-select", args.int16_select,
+                 "calibration samples on which the int8/int16 choice of the U-Net tensors is measured (0 = all int8)")
+      ->check(CLI::Range(0, 100000));
+  app.add_option("--int16-max", args.int16_max, "at most this many int16 U-Net tensors (budget)")
+      ->check(CLI::Range(0, fmt::kMaxWideTensors));
   cli::add_json_flag(app, args.json);
   app.callback(run);
 }, 40);

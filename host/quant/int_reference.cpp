@@ -95,10 +95,12 @@ class Graph {
     return conv1d<int8_t>(x, rows, Ci, L, Co, 1, 1, 0, rows);
   }
 
-  // conv1d_s16_s8: int16 input (zero point 0), int64 accumulator and bias, requantize64.
-  std::vector<int8_t> conv1d_s16(const std::vector<int16_t>& x, int len, int Ci, const ConvL& L, int Co, int k,
-                                 int pad) const {
-    std::vector<int8_t> y(static_cast<size_t>(len) * Co);
+  // conv1d_s16_s8 / conv1d_s16_s16: int16 input (zero point 0), int64 accumulator and bias,
+  // requantize64, clamp to the record's act_min / act_max.
+  template <typename Out = int8_t>
+  std::vector<Out> conv1d_s16(const std::vector<int16_t>& x, int len, int Ci, const ConvL& L, int Co, int k,
+                              int pad) const {
+    std::vector<Out> y(static_cast<size_t>(len) * Co);
     for (int t = 0; t < len; ++t)
       for (int oc = 0; oc < Co; ++oc) {
         int64_t acc = (*L.bias)[oc];
@@ -110,7 +112,7 @@ class Graph {
         }
         const int64_t v = int64_t{fx::requantize64(acc, static_cast<int32_t>((*L.mult)[oc]),
                                                    static_cast<int>((*L.shift)[oc]))} + L.out_zp;
-        y[static_cast<size_t>(t) * Co + oc] = static_cast<int8_t>(std::clamp(v, L.lo, L.hi));
+        y[static_cast<size_t>(t) * Co + oc] = static_cast<Out>(std::clamp(v, L.lo, L.hi));
       }
     return y;
   }
@@ -142,8 +144,9 @@ class Graph {
     return y;
   }
 
-  // add_s8 (TFLite ADD) with a 12-field record.
-  std::vector<int8_t> add(const std::vector<int8_t>& a, const std::vector<int8_t>& b, uint32_t comp,
+  // add_s8 (TFLite ADD) with a 12-field record; `a` int8 or (U-Net, int16 Mish output) int16.
+  template <typename A>
+  std::vector<int8_t> add(const std::vector<A>& a, const std::vector<int8_t>& b, uint32_t comp,
                           uint32_t layer) const {
     const Vec& p = sec(comp, layer, fmt::kParams);
     require(a.size() == b.size(), "int reference: add of different sizes");
@@ -158,9 +161,11 @@ class Graph {
     return y;
   }
 
-  // group_norm_s8 over [len][C] in `groups` groups of channels (fixed-point.md §7).
-  std::vector<int8_t> norm(const std::vector<int8_t>& x, int len, int C, int groups, uint32_t comp,
-                           uint32_t layer) const {
+  // group_norm_s8 (Out int8) / group_norm_s8_s16 (Out int16) over [len][C] in `groups` groups of
+  // channels (fixed-point.md §7); the record's act_min / act_max are within Out.
+  template <typename Out = int8_t>
+  std::vector<Out> norm(const std::vector<int8_t>& x, int len, int C, int groups, uint32_t comp,
+                        uint32_t layer) const {
     const Vec& p = sec(comp, layer, fmt::kParams);
     const Vec& gamma = sec(comp, layer, fmt::kGamma);
     const Vec& beta = sec(comp, layer, fmt::kBias);
@@ -171,7 +176,7 @@ class Graph {
                                              static_cast<uint32_t>(p[1]));
     const int cg = C / groups;
     const int64_t n = int64_t{len} * cg;
-    std::vector<int8_t> y(x.size());
+    std::vector<Out> y(x.size());
     for (int g = 0; g < groups; ++g) {
       int64_t s1 = 0, s2 = 0;
       for (int t = 0; t < len; ++t)
@@ -191,7 +196,7 @@ class Graph {
           const int64_t xv = x[i] - zp;
           const int64_t z = sat16(sat32(rounding_divide_by_pot64((n * xv - s1) * static_cast<int64_t>(inv), 19)));
           const int32_t a = sat32(z * gamma[c] + beta[c]);
-          y[i] = static_cast<int8_t>(out_stage(a, mult[c], shift[c], p[3], p[4], p[5]));
+          y[i] = static_cast<Out>(out_stage(a, mult[c], shift[c], p[3], p[4], p[5]));
         }
     }
     return y;
@@ -210,6 +215,40 @@ class Graph {
     std::vector<int8_t> y(x.size());
     for (size_t i = 0; i < x.size(); ++i) y[i] = static_cast<int8_t>(table[x[i] + 128]);
     return y;
+  }
+
+  // Mish of U-Net norm chain `chain` on its GroupNorm output z (int8 or int16 by norm_wide):
+  // int8 z indexes a 256-entry table; int16 z interpolates the 513-entry table at u = z + 32768
+  // (segment u / 128, weight (u mod 128) / 128, rounded half away from zero). Result saturated to
+  // int8 or int16 by mish_wide, returned widened to int32.
+  std::vector<int32_t> mish(const std::vector<int32_t>& z, int chain) const {
+    const Vec& t = sec(fmt::kUnet, fmt::unet::norm_chain_layer(d_, chain) + 1, fmt::kTable);
+    const bool in16 = fmt::unet::norm_wide(d_, chain), out16 = fmt::unet::mish_wide(d_, chain);
+    std::vector<int32_t> y(z.size());
+    for (size_t i = 0; i < z.size(); ++i) {
+      int64_t v;
+      if (in16) {
+        const int64_t u = int64_t{z[i]} + 32768, seg = u / 128, f = u % 128;
+        v = t[seg] + rounding_divide_by_pot64((t[seg + 1] - t[seg]) * f, 7);
+      } else {
+        v = t[z[i] + 128];
+      }
+      y[i] = out16 ? sat16(v) : sat8(v);
+    }
+    return y;
+  }
+  // GroupNorm then Mish of chain `chain` (model-format.md §3.4).
+  std::vector<int32_t> norm_mish(const std::vector<int8_t>& h, int len, int C, int chain) const {
+    const uint32_t layer = fmt::unet::norm_chain_layer(d_, chain);
+    std::vector<int32_t> z;
+    if (fmt::unet::norm_wide(d_, chain)) {
+      const std::vector<int16_t> n = norm<int16_t>(h, len, C, d_.groups, fmt::kUnet, layer);
+      z.assign(n.begin(), n.end());
+    } else {
+      const std::vector<int8_t> n = norm<int8_t>(h, len, C, d_.groups, fmt::kUnet, layer);
+      z.assign(n.begin(), n.end());
+    }
+    return mish(z, chain);
   }
 
   // Multi-head attention at base `a` of component `comp` (model-format.md §3.1).
@@ -480,7 +519,7 @@ std::vector<int16_t> IntReference::unet(const std::vector<int16_t>& x, int k,
                                         const std::vector<std::vector<int32_t>>& G) const {
   const Graph g(m_);
   const fmt::Dims& d = m_.dims;
-  const int Lv = d.unet_levels, ks = d.kernel_size, Da = d.action_dim, grp = d.groups;
+  const int Lv = d.unet_levels, ks = d.kernel_size, Da = d.action_dim;
   using fmt::kUnet;
   namespace u = fmt::unet;
   // One ConditionalResidualBlock1D; X is int8 [len][in] except for r = 0 (int16 sample x).
@@ -490,8 +529,8 @@ std::vector<int16_t> IntReference::unet(const std::vector<int16_t>& x, int k,
     const uint32_t b = u::res_base(r);
     std::vector<int8_t> h = r == 0 ? g.conv1d_s16(x, len, in, g.conv(kUnet, b + u::kB0Conv), out, ks, ks / 2)
                                    : g.conv1d<int8_t>(X, len, in, g.conv(kUnet, b + u::kB0Conv), out, ks, 1, ks / 2, len);
-    h = g.lut(g.norm(h, len, out, grp, kUnet, b + u::kB0Norm), g.sec(kUnet, b + u::kB0Mish, fmt::kTable));
-    // FiLM: a = G + T[k]; Sc int16, Bc int32; film_s8.
+    const std::vector<int32_t> hm = g.norm_mish(h, len, out, 2 * r);
+    // FiLM: a = G + T[k]; Sc int16, Bc int32; film_s8 (film_s16_s8 on an int16 hm, h_zp 0).
     const Vec& fp = g.sec(kUnet, b + u::kFilm, fmt::kParams);
     const Vec& fm = g.sec(kUnet, b + u::kFilm, fmt::kMult);
     const Vec& fs = g.sec(kUnet, b + u::kFilm, fmt::kShift);
@@ -504,12 +543,13 @@ std::vector<int16_t> IntReference::unet(const std::vector<int16_t>& x, int k,
       const int64_t Bc = rq(ab, fm[out + c], fs[out + c]);
       for (int t = 0; t < len; ++t) {
         const size_t i = static_cast<size_t>(t) * out + c;
-        const int32_t a = sat32(Sc * (int64_t{h[i]} - fp[0]) + Bc);
+        const int32_t a = sat32(Sc * (int64_t{hm[i]} - fp[0]) + Bc);
         hf[i] = sat8(sat32(int64_t{rq(a, fp[1], fp[2])} + fp[3]));
       }
     }
-    std::vector<int8_t> h1 = g.conv1d<int8_t>(hf, len, out, g.conv(kUnet, b + u::kB1Conv), out, ks, 1, ks / 2, len);
-    h1 = g.lut(g.norm(h1, len, out, grp, kUnet, b + u::kB1Norm), g.sec(kUnet, b + u::kB1Mish, fmt::kTable));
+    const std::vector<int32_t> h1 =
+        g.norm_mish(g.conv1d<int8_t>(hf, len, out, g.conv(kUnet, b + u::kB1Conv), out, ks, 1, ks / 2, len), len, out,
+                    2 * r + 1);
     std::vector<int8_t> rs;
     if (in != out)
       rs = r == 0 ? g.conv1d_s16(x, len, in, g.conv(kUnet, b + u::kResConv), out, 1, 0)
@@ -556,8 +596,13 @@ std::vector<int16_t> IntReference::unet(const std::vector<int16_t>& x, int k,
   }
   const int d0 = d.down_dims[0];
   X = g.conv1d<int8_t>(X, len, d0, g.conv(kUnet, T + u::kFinalConv), d0, ks, 1, ks / 2, len);
-  X = g.lut(g.norm(X, len, d0, grp, kUnet, T + u::kFinalNorm), g.sec(kUnet, T + u::kFinalMish, fmt::kTable));
-  return g.conv1d<int16_t>(X, len, d0, g.conv(kUnet, T + u::kEpsConv), Da, 1, 1, 0, len);
+  const int final_chain = 2 * d.res_blocks();
+  const std::vector<int32_t> fm = g.norm_mish(X, len, d0, final_chain);
+  if (u::mish_wide(d, final_chain))
+    return g.conv1d_s16<int16_t>(std::vector<int16_t>(fm.begin(), fm.end()), len, d0, g.conv(kUnet, T + u::kEpsConv),
+                                 Da, 1, 0);
+  return g.conv1d<int16_t>(std::vector<int8_t>(fm.begin(), fm.end()), len, d0, g.conv(kUnet, T + u::kEpsConv), Da, 1,
+                           1, 0, len);
 }
 
 SampleTrace IntReference::sample(const std::vector<int8_t>& mg, uint64_t seed) const {

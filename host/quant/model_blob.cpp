@@ -111,7 +111,13 @@ void validate_parameters(const QuantizedModel& m) {
       if (v[6] < 0 || v[6] > 24) bad(id, "bad left shift");
       if (v[10] > v[11] || v[10] < -128 || v[11] > 127) bad(id, "bad output clamp");
     } else if (v.size() == fmt::kNormParams && has(fmt::kGamma)) {
-      if (v[4] > v[5] || v[4] < -128 || v[5] > 127) bad(id, "bad output clamp");
+      bool s16_out = false;  // a U-Net GroupNorm chosen int16 (Dims::unet_wide)
+      if (comp == fmt::kUnet)
+        for (int i = 0; i < fmt::unet::norm_chains(m.dims); ++i)
+          if (fmt::unet::norm_chain_layer(m.dims, i) == layer) s16_out = fmt::unet::norm_wide(m.dims, i);
+      const int64_t lo = s16_out ? -32768 : -128, hi = s16_out ? 32767 : 127;
+      if (v[4] > v[5] || v[4] < lo || v[5] > hi) bad(id, "bad output clamp");
+      if (s16_out && v[3] != 0) bad(id, "an int16 norm output has zero point 0");
       if (v[2] < 0 || v[2] >= (1 << 16)) bad(id, "epsilon out of range (0 <= eps_n2 < 2^48)");
     } else if (v.size() == fmt::kScoresParams) {
       ms(id, v[2], v[3], 30);

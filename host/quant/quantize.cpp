@@ -23,12 +23,18 @@ namespace un = fmt::unet;
 struct QP {
   double s = 1.0;
   int zp = 0;
+  bool wide = false;  // int16, symmetric (zero point 0)
 };
 
-QP qp_from(const Range& r) {
+QP qp_from(const Range& r, bool wide = false) {
   double lo = std::min(r.lo, 0.0), hi = std::max(r.hi, 0.0);
   if (!(hi - lo > 1e-6)) hi = lo + 1e-6;
   QP q;
+  if (wide) {
+    q.s = std::max(-lo, hi) / 32767.0;
+    q.wide = true;
+    return q;
+  }
   q.s = (hi - lo) / 255.0;
   q.zp = static_cast<int>(std::clamp<double>(std::round(-128.0 - lo / q.s), -128, 127));
   return q;
@@ -67,6 +73,19 @@ struct Ctx {
   RangeMap* rec;
   QuantizedModel* em;
   const RangeMap* rg;
+  const fmt::Dims* dims = nullptr;  // its unet_wide flags pick int16 tensors
+
+  // Whether the tensor recorded under `key` is one of the U-Net tensors chosen int16.
+  bool wide(uint32_t key) const {
+    if (!dims || (key >> 16) != fmt::kUnet || (key & 15u) != 0) return false;
+    const uint32_t layer = (key >> 4) & 0xFFFu;
+    for (int32_t i = 0; i < fmt::unet::norm_chains(*dims); ++i) {
+      const uint32_t n = fmt::unet::norm_chain_layer(*dims, i);
+      if (layer == n) return fmt::unet::norm_wide(*dims, i);
+      if (layer == n + 1) return fmt::unet::mish_wide(*dims, i);
+    }
+    return false;
+  }
 
   void observe(uint32_t key, const std::vector<float>& v) const {
     if (!rec) return;
@@ -77,7 +96,7 @@ struct Ctx {
     if (!rg) return QP{};
     auto it = rg->find(key);
     require(it != rg->end(), "quantize: no calibration range for " + section_name(key));
-    return qp_from(it->second);
+    return qp_from(it->second, wide(key));
   }
   FT out(uint32_t key, std::vector<float> v) const {
     observe(key, v);
@@ -204,14 +223,16 @@ struct Ctx {
     FT o = out(section_id(comp, layer, 0), std::move(y));
     if (em) {
       const double twice_max = 2 * std::max(a.q.s, b.q.s);
+      // Headroom: TFLite's 20 bits for int8 inputs, 15 with an int16 input (|x| 2^15 < 2^31).
+      const int left = a.q.wide || b.q.wide ? 15 : 20;
       auto& P = S(comp, layer, fmt::kParams);
       P.assign(fmt::kAddParams, 0);
       P[0] = a.q.zp;
       ms(a.q.s / twice_max, P[1], P[2]);
       P[3] = b.q.zp;
       ms(b.q.s / twice_max, P[4], P[5]);
-      P[6] = 20;
-      ms(twice_max / (double(1 << 20) * o.q.s), P[7], P[8]);
+      P[6] = left;
+      ms(twice_max / (double(1 << left) * o.q.s), P[7], P[8]);
       P[9] = o.q.zp;
       P[10] = relu ? o.q.zp : -128;
       P[11] = 127;
@@ -255,7 +276,8 @@ struct Ctx {
       const int64_t eps_n2 = round_clamp(eps / (x.q.s * x.q.s) * n * n, 0, (int64_t{1} << 48) - 1);  // loader bound
       auto& P = S(comp, layer, fmt::kParams);
       P = {x.q.zp, static_cast<int64_t>(static_cast<int32_t>(static_cast<uint32_t>(eps_n2 & 0xFFFFFFFF))),
-           static_cast<int64_t>(static_cast<int32_t>(static_cast<uint32_t>(eps_n2 >> 32))), o.q.zp, -128, 127};
+           static_cast<int64_t>(static_cast<int32_t>(static_cast<uint32_t>(eps_n2 >> 32))), o.q.zp,
+           o.q.wide ? -32768 : -128, o.q.wide ? 32767 : 127};
       auto& G = S(comp, layer, fmt::kGamma);
       auto& B = S(comp, layer, fmt::kBias);
       auto& M = S(comp, layer, fmt::kMult);
@@ -273,8 +295,20 @@ struct Ctx {
     std::vector<float> y(x.v.size());
     for (size_t i = 0; i < y.size(); ++i) y[i] = static_cast<float>(mish(x.v[i]));
     FT o = out(section_id(comp, layer, 0), std::move(y));
-    emit_table(S_or_null(comp, layer, fmt::kTable), x.q, o.q);
+    if (x.q.wide || o.q.wide) emit_wide_table(S_or_null(comp, layer, fmt::kTable), x.q, o.q);
+    else emit_table(S_or_null(comp, layer, fmt::kTable), x.q, o.q);
     return o;
+  }
+  // Mish tables with an int16 side (model-format.md §3.4): int8 in -> 256 int16 entries; int16
+  // in -> 513 entries T[i] at x = s_in (128 i - 32768), interpolated by the kernel.
+  static void emit_wide_table(std::vector<int64_t>* T, QP in, QP o) {
+    if (!T) return;
+    const int64_t lo = o.wide ? -32768 : -128, hi = o.wide ? 32767 : 127;
+    auto entry = [&](double x) { return std::clamp<int64_t>(round_clamp(mish(x) / o.s, -100000, 100000) + o.zp, lo, hi); };
+    if (in.wide)
+      for (int i = 0; i <= 512; ++i) (*T)[i] = entry(in.s * (128.0 * i - 32768.0));
+    else
+      for (int q = -128; q < 128; ++q) (*T)[q + 128] = entry(in.s * (q - in.zp));
   }
   std::vector<int64_t>* S_or_null(uint32_t comp, uint32_t layer, uint32_t role) const {
     return em ? &S(comp, layer, role) : nullptr;
@@ -613,7 +647,7 @@ std::vector<float> FloatGraph::mish_cond(const Encoding* frames, const double* s
 }
 
 std::vector<float> FloatGraph::unet(const std::vector<float>& xin, int k, const std::vector<float>& mg) {
-  const Ctx X{record, emit, ranges};
+  const Ctx X{record, emit, ranges, &d_};
   const fmt::Dims& d = d_;
   policy::ConditionalUnet1D<float>& U = net_.diffusion_head().unet;
   const int Lv = d.unet_levels, ks = d.kernel_size, grp = d.groups, Dg = d.cond_dim(), dsed = d.step_embed_dim;
@@ -765,7 +799,7 @@ std::vector<float> FloatGraph::unet(const std::vector<float>& xin, int k, const 
   cur = X.mish_lut(X.norm(cur, 1, len, d0, grp, fbk.norm.weight, fbk.norm.bias, kUnet, T + un::kFinalNorm), kUnet,
                    T + un::kFinalMish);
   const FT eps = X.conv1d(cur, len, d0, conv_w(U.final_conv, d.action_dim, d0, 1), vec(U.final_conv.bias),
-                          d.action_dim, 1, 1, 0, len, false, kUnet, T + un::kEpsConv, false, &kQ12);
+                          d.action_dim, 1, 1, 0, len, false, kUnet, T + un::kEpsConv, cur.q.wide, &kQ12);
   return eps.v;
 }
 
@@ -813,50 +847,170 @@ void Range::clip_to_percentile(double p) {
   hi = std::min(hi, at((100.0 + p) / 200.0));
 }
 
+namespace {
+std::string wide_name(const fmt::Dims& d, int t) {
+  const int chain = t / 2;
+  const std::string what = t % 2 == 0 ? "norm " : "mish ";
+  if (chain == 2 * d.res_blocks()) return what + "final";
+  return what + "r" + std::to_string(chain / 2) + (chain % 2 == 0 ? ".b0" : ".b1");
+}
+int64_t wide_elements(const fmt::Dims& d, int t) {
+  const int chain = t / 2;
+  if (chain == 2 * d.res_blocks()) return int64_t{d.action_horizon} * d.down_dims[0];
+  int32_t in, out, len;
+  un::res_channels(d, chain / 2, &in, &out, &len);
+  return int64_t{len} * out;
+}
+}  // namespace
+
 QuantizedModel quantize_model(policy::DpgaNet<float>& net, const policy::Normalizer& sn, const policy::Normalizer& an,
-                              const std::vector<PolicySample>& calib, const std::string& task, double range_percentile) {
+                              const std::vector<PolicySample>& calib, const std::string& task, double range_percentile,
+                              const WideOptions& wo, WideReport* wr) {
   require(!calib.empty(), "quantize: no calibration samples");
   require(range_percentile > 50.0 && range_percentile <= 100.0, "quantize: --range-percentile must be in (50, 100]");
   Range::reservoir_cap = range_percentile < 100.0 ? 65536 : 0;
   net.set_training(false);
   FloatGraph g(net, sn, an);
-  const fmt::Dims& d = g.dims();
   RangeMap ranges;
   g.record = &ranges;
   uint64_t seed = 1;
   for (const PolicySample& s : calib) {
-    require(static_cast<int>(s.frames.size()) == d.obs_horizon, "quantize: sample has the wrong frame count");
+    require(static_cast<int>(s.frames.size()) == g.dims().obs_horizon, "quantize: sample has the wrong frame count");
     std::vector<FloatGraph::Encoding> enc;
     for (const auto& f : s.frames) enc.push_back(g.encode(f.data()));
     const std::vector<float> mg = g.mish_cond(enc.data(), s.state.data(), nullptr);
     g.sample(mg, seed++);
   }
+  g.record = nullptr;
   Range::reservoir_cap = 0;
   for (auto& [key, r] : ranges) {
     r.clip_to_percentile(range_percentile);
     r.kept = {};
   }
-  // Emit pass: one sample through every op (every DDIM step for the FiLM step tables).
-  QuantizedModel m;
-  m.allocate(d);
-  m.task = task;
   const policy::PolicyConfig& cfg = net.config();
-  for (int c = 0; c < d.cameras; ++c) m.camera_names[c] = cfg.cameras[c];
-  g.record = nullptr;
-  g.emit = &m;
-  g.ranges = &ranges;
-  const PolicySample& s = calib[0];
-  std::vector<FloatGraph::Encoding> enc;
-  // mish_cond's quant is needed by the encoder's feature table: emit it first.
-  {
-    FloatGraph::Encoding e0 = g.encode(s.frames[0].data());
-    std::vector<FloatGraph::Encoding> tmp(d.obs_horizon, e0);
-    g.mish_cond(tmp.data(), s.state.data(), nullptr);
+  // Emit pass: one sample through every op (every DDIM step for the FiLM step tables).
+  auto emit_with = [&](const uint8_t* flags) {
+    g.set_wide(flags);
+    const fmt::Dims& d = g.dims();
+    QuantizedModel m;
+    m.allocate(d);
+    m.task = task;
+    for (int c = 0; c < d.cameras; ++c) m.camera_names[c] = cfg.cameras[c];
+    g.emit = &m;
+    g.ranges = &ranges;
+    const PolicySample& s = calib[0];
+    std::vector<FloatGraph::Encoding> enc;
+    // mish_cond's quant is needed by the encoder's feature table: emit it first.
+    {
+      FloatGraph::Encoding e0 = g.encode(s.frames[0].data());
+      std::vector<FloatGraph::Encoding> tmp(d.obs_horizon, e0);
+      g.mish_cond(tmp.data(), s.state.data(), nullptr);
+    }
+    for (const auto& f : s.frames) enc.push_back(g.encode(f.data()));
+    const std::vector<float> mg = g.mish_cond(enc.data(), s.state.data(), nullptr);
+    g.sample(mg, 1);
+    g.emit = nullptr;
+    g.ranges = nullptr;
+    return m;
+  };
+  std::vector<uint8_t> flags(fmt::kMaxWideTensors, 0);
+  if (!wo.fixed.empty()) {
+    require(wo.fixed.size() <= flags.size(), "quantize: too many int16 flags");
+    std::copy(wo.fixed.begin(), wo.fixed.end(), flags.begin());
+  } else if (wo.select_samples > 0) {
+    // The encoder, the conditioning and the float sampler do not depend on the U-Net's choice:
+    // compute them once; each trial re-emits only the U-Net sections.
+    const QuantizedModel base = emit_with(flags.data());
+    const fmt::Dims d0 = base.dims;
+    const int n = std::min<int>(wo.select_samples, static_cast<int>(calib.size()));
+    std::vector<std::vector<int8_t>> img(n);
+    std::vector<std::vector<float>> fx0(n);
+    std::vector<float> emit_mg;
+    {
+      const IntReference ref(base);
+      for (int i = 0; i < n; ++i) {
+        const PolicySample& s = calib[static_cast<size_t>(i) * calib.size() / n];
+        std::vector<FloatGraph::Encoding> fe;
+        std::vector<FrameTrace> ie;
+        for (const auto& f : s.frames) {
+          fe.push_back(g.encode(f.data()));
+          ie.push_back(ref.encode_frame(f.data()));
+        }
+        const std::vector<int32_t> sq = state_to_q16(s.state);
+        img[i] = ref.condition(ie.data(), sq.data(), nullptr, nullptr);
+        fx0[i] = g.sample(g.mish_cond(fe.data(), s.state.data(), nullptr), 7000 + i);
+      }
+      std::vector<FloatGraph::Encoding> e;
+      for (const auto& f : calib[0].frames) e.push_back(g.encode(f.data()));
+      emit_mg = g.mish_cond(e.data(), calib[0].state.data(), nullptr);
+    }
+    auto rms_of = [&](const std::vector<uint8_t>& f) {
+      QuantizedModel m = base;
+      g.set_wide(f.data());
+      m.dims = g.dims();
+      fmt::for_each_section(m.dims, [&](uint32_t id, uint32_t dtype, uint32_t count) {
+        if ((id >> 16) != fmt::kUnet) return;
+        Section& sec = m.sections.at(id);
+        sec.dtype = dtype;
+        sec.values.assign(count, 0);
+      });
+      g.emit = &m;
+      g.ranges = &ranges;
+      g.sample(emit_mg, 1);
+      g.emit = nullptr;
+      g.ranges = nullptr;
+      const IntReference ref(m);
+      double e2 = 0;
+      size_t cnt = 0;
+      for (int i = 0; i < n; ++i) {
+        const SampleTrace t = ref.sample(img[i], 7000 + i);
+        for (size_t j = 0; j < fx0[i].size(); ++j) {
+          const double e = t.x.back()[j] / 4096.0 - fx0[i][j];
+          e2 += e * e;
+          ++cnt;
+        }
+      }
+      return std::sqrt(e2 / cnt);
+    };
+    WideReport rep;
+    rep.samples = n;
+    rep.rms_int8 = rms_of(flags);
+    const int tensors = 2 * un::norm_chains(d0);
+    for (int t = 0; t < tensors; ++t) {
+      std::vector<uint8_t> f(flags.size(), 0);
+      f[t] = 1;
+      rep.candidates.push_back({t, wide_name(d0, t), wide_elements(d0, t), rms_of(f), false});
+    }
+    std::vector<int> order(tensors);
+    for (int t = 0; t < tensors; ++t) order[t] = t;
+    std::stable_sort(order.begin(), order.end(),
+                     [&](int a, int b) { return rep.candidates[a].rms_alone < rep.candidates[b].rms_alone; });
+    double best = rep.rms_int8;
+    int taken = 0;
+    for (int t : order) {
+      if (taken >= wo.max_tensors || !(rep.candidates[t].rms_alone < rep.rms_int8)) break;
+      std::vector<uint8_t> trial = flags;
+      trial[t] = 1;
+      const double r = rms_of(trial);
+      if (r < best) {
+        best = r;
+        flags = trial;
+        rep.candidates[t].chosen = true;
+        ++taken;
+      }
+    }
+    rep.rms_chosen = best;
+    if (wr) *wr = rep;
   }
-  for (const auto& f : s.frames) enc.push_back(g.encode(f.data()));
-  const std::vector<float> mg = g.mish_cond(enc.data(), s.state.data(), nullptr);
-  g.sample(mg, 1);
-  return m;
+  return emit_with(flags.data());
+}
+
+nlohmann::json WideReport::to_json() const {
+  nlohmann::json c = nlohmann::json::array();
+  for (const WideCandidate& w : candidates)
+    c.push_back({{"tensor", w.tensor}, {"name", w.name}, {"elements", w.elements}, {"rms_alone", w.rms_alone},
+                 {"int16", w.chosen}});
+  return {{"samples", samples}, {"rms_int8", rms_int8}, {"rms_chosen", rms_chosen}, {"candidates", c}};
 }
 
 nlohmann::json QuantReport::to_json() const {

@@ -75,6 +75,8 @@ class FloatGraph {
   const RangeMap* ranges = nullptr;
 
   const fmt::Dims& dims() const { return d_; }
+  // The U-Net tensors to quantize as int16 (fmt::Dims::unet_wide, kMaxWideTensors bytes).
+  void set_wide(const uint8_t* flags) { std::copy(flags, flags + fmt::kMaxWideTensors, d_.unet_wide); }
   std::vector<int> timesteps() const;
 
  private:
@@ -87,11 +89,36 @@ class FloatGraph {
 // Dimensions of a DP-GA model (its config + variant); throws for variants without a format.
 fmt::Dims dims_of(const policy::PolicyConfig& cfg, policy::Variant variant);
 
+// The int8 / int16 choice of the U-Net's GroupNorm and Mish outputs (docs/quantization.md §1,
+// "int8 vs int16"). With select_samples > 0 the quantizer measures, on that many calibration
+// samples (each its own initial noise), the integer-vs-float RMS of the final DDIM sample with
+// every candidate tensor int16 alone, then adds candidates greedily, best first, keeping each
+// only if it lowers the RMS of the set, until max_tensors are int16.
+struct WideOptions {
+  int select_samples = 0;        // 0: no search (all int8, or `fixed`)
+  int max_tensors = fmt::kMaxWideTensors;
+  std::vector<uint8_t> fixed;    // non-empty: exactly these flags, no search (tests, experiments)
+};
+struct WideCandidate {
+  int tensor = 0;                // index into fmt::Dims::unet_wide
+  std::string name;              // "norm r3.b1", "mish final", ...
+  int64_t elements = 0;          // per U-Net evaluation
+  double rms_alone = 0;          // action RMS with only this tensor int16
+  bool chosen = false;
+};
+struct WideReport {
+  int samples = 0;
+  double rms_int8 = 0, rms_chosen = 0;  // on the selection samples
+  std::vector<WideCandidate> candidates;
+  nlohmann::json to_json() const;
+};
+
 // `range_percentile` < 100 clips every activation range to the central percentile of its
 // calibration values (100 = min / max).
 QuantizedModel quantize_model(policy::DpgaNet<float>& net, const policy::Normalizer& state_norm,
                               const policy::Normalizer& action_norm, const std::vector<PolicySample>& calibration,
-                              const std::string& task, double range_percentile = 100.0);
+                              const std::string& task, double range_percentile = 100.0,
+                              const WideOptions& wide = {}, WideReport* wide_report = nullptr);
 
 struct QuantReport {
   int samples = 0;

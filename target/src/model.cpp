@@ -89,18 +89,33 @@ ArenaPlan plan_of(const Model& m) {
   return p;
 }
 
+namespace {
+void norm_params(const Model& m, uint32_t comp, uint32_t layer, int32_t groups, kernels::NormParams* np,
+                 kernels::Requant* rq) {
+  const int32_t* r = sec_i32(m, comp, layer, fmt::kParams);
+  np->in_zero_point = r[0];
+  np->groups = groups;
+  np->epsilon_n2 = static_cast<int64_t>((static_cast<uint64_t>(static_cast<uint32_t>(r[2])) << 32) |
+                                        static_cast<uint32_t>(r[1]));
+  np->gamma = reinterpret_cast<const int16_t*>(section(m, fmt::section_id(comp, layer, fmt::kGamma)));
+  np->beta = sec_i32(m, comp, layer, fmt::kBias);
+  *rq = kernels::Requant{sec_i32(m, comp, layer, fmt::kMult), sec_i32(m, comp, layer, fmt::kShift), 1, r[3], r[4], r[5]};
+}
+}  // namespace
+
+void norm_layer_s16(const Model& m, uint32_t comp, uint32_t layer, const int8_t* in, int32_t len, int32_t channels,
+                    int32_t groups, int16_t* out) {
+  kernels::NormParams np;
+  kernels::Requant rq;
+  norm_params(m, comp, layer, groups, &np, &rq);
+  kernels::group_norm_s8_s16(in, len, channels, np, rq, out);
+}
+
 void norm_layer(const Model& m, uint32_t comp, uint32_t layer, const int8_t* in, int32_t len, int32_t channels,
                 int32_t groups, int8_t* out) {
-  const int32_t* r = sec_i32(m, comp, layer, fmt::kParams);
   kernels::NormParams np;
-  np.in_zero_point = r[0];
-  np.groups = groups;
-  np.epsilon_n2 = static_cast<int64_t>((static_cast<uint64_t>(static_cast<uint32_t>(r[2])) << 32) |
-                                       static_cast<uint32_t>(r[1]));
-  np.gamma = reinterpret_cast<const int16_t*>(section(m, fmt::section_id(comp, layer, fmt::kGamma)));
-  np.beta = sec_i32(m, comp, layer, fmt::kBias);
-  const kernels::Requant rq{sec_i32(m, comp, layer, fmt::kMult), sec_i32(m, comp, layer, fmt::kShift), 1, r[3], r[4],
-                            r[5]};
+  kernels::Requant rq;
+  norm_params(m, comp, layer, groups, &np, &rq);
   kernels::group_norm_s8(in, len, channels, np, rq, out);
 }
 
@@ -165,6 +180,10 @@ bool params_ok(const Model& m, uint32_t id, uint32_t dtype, uint32_t count) {
         return zp8(v[0]) && (s16_out ? range_ok(v[2], v[3], -32768, 32767) && v[1] >= -32768 && v[1] <= 32767
                                      : range_ok(v[2], v[3], -128, 127) && zp8(v[1]));
       }
+      // film_s16_s8 reads an int16 h without a zero point: the record must say 0.
+      if (comp == fmt::kUnet && layer % 16 == fmt::unet::kFilm && int32_t(layer / 16) < m.dims.res_blocks() &&
+          fmt::unet::mish_wide(m.dims, int32_t(2 * (layer / 16))) && v[0] != 0)
+        return false;
       return zp8(v[0]) && mult_ok(v[1]) && shift_ok(v[2], 30) && zp8(v[3]);
     case fmt::kAddParams:
       return zp8(v[0]) && mult_ok(v[1]) && shift_ok(v[2], 30) && zp8(v[3]) && mult_ok(v[4]) && shift_ok(v[5], 30) &&
@@ -172,7 +191,12 @@ bool params_ok(const Model& m, uint32_t id, uint32_t dtype, uint32_t count) {
              range_ok(v[10], v[11], -128, 127);
     case fmt::kNormParams: {
       const int64_t eps = int64_t((uint64_t(uint32_t(v[2])) << 32) | uint32_t(v[1]));
-      return zp8(v[0]) && eps >= 0 && eps < (int64_t(1) << 48) && zp8(v[3]) && range_ok(v[4], v[5], -128, 127);
+      bool s16_out = false;  // an int16 GroupNorm output of the U-Net: zero point 0, int16 range
+      if (comp == fmt::kUnet)
+        for (int32_t i = 0; i < fmt::unet::norm_chains(m.dims); ++i)
+          if (fmt::unet::norm_chain_layer(m.dims, i) == layer) s16_out = fmt::unet::norm_wide(m.dims, i);
+      return zp8(v[0]) && eps >= 0 && eps < (int64_t(1) << 48) &&
+             (s16_out ? v[3] == 0 && range_ok(v[4], v[5], -32768, 32767) : zp8(v[3]) && range_ok(v[4], v[5], -128, 127));
     }
     case fmt::kScoresParams: return zp8(v[0]) && zp8(v[1]) && mult_ok(v[2]) && shift_ok(v[3], 30) && zp8(v[4]);
     case fmt::kConcatParams:

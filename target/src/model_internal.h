@@ -73,6 +73,9 @@ inline kernels::AddParams add_params(const Model& m, uint32_t comp, uint32_t lay
 // group_norm_s8 of layer `layer` over [len][channels] in `groups` groups.
 void norm_layer(const Model& m, uint32_t comp, uint32_t layer, const int8_t* in, int32_t len, int32_t channels,
                 int32_t groups, int8_t* out);
+// The same with an int16 output (group_norm_s8_s16; U-Net norms chosen int16).
+void norm_layer_s16(const Model& m, uint32_t comp, uint32_t layer, const int8_t* in, int32_t len, int32_t channels,
+                    int32_t groups, int16_t* out);
 
 }  // namespace detail
 }  // namespace dpga

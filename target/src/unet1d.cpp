@@ -7,6 +7,7 @@
 #include "dpga_shared/gaussian.h"
 #include "kernels/dot_internal.h"      // dot_s8: sum (x - zp) w, SMLAD where the core has it
 #include "kernels/requant_internal.h"  // requantize restated for 32-bit cores
+#include "kernels/wide.h"              // kernels of the int16 activation tensors
 #include "model_internal.h"
 
 namespace dpga {
@@ -43,6 +44,27 @@ int32_t film_offset(const fmt::Dims& d, int32_t r) {
   return o;
 }
 
+// Norm chain `chain` after its conv: GroupNorm then Mish, each output int8 or int16 as the blob
+// says (model-format.md §3.4). The GroupNorm output goes to tmp, the Mish output (int8 or int16
+// by mish_wide) to out, which may be conv_out (dead once normalised) but not tmp.
+void norm_mish(const Model& m, int32_t chain, int8_t* conv_out, int32_t len, int32_t ch, int8_t* tmp, int8_t* out) {
+  const fmt::Dims& d = m.dims;
+  const uint32_t norm = fmt::unet::norm_chain_layer(d, chain), mish = norm + 1;  // Mish follows its norm
+  const int32_t n = len * ch;
+  const bool nw = fmt::unet::norm_wide(d, chain), mw = fmt::unet::mish_wide(d, chain);
+  const uint8_t* table = section(m, fmt::section_id(U, mish, fmt::kTable));
+  if (nw) {
+    int16_t* z = reinterpret_cast<int16_t*>(tmp);
+    norm_layer_s16(m, U, norm, conv_out, len, ch, d.groups, z);
+    if (mw) kernels::lut_s16(z, n, reinterpret_cast<const int16_t*>(table), reinterpret_cast<int16_t*>(out));
+    else kernels::lut_s16_s8(z, n, reinterpret_cast<const int16_t*>(table), out);
+    return;
+  }
+  norm_layer(m, U, norm, conv_out, len, ch, d.groups, tmp);
+  if (mw) kernels::lut_s8_s16(tmp, n, reinterpret_cast<const int16_t*>(table), reinterpret_cast<int16_t*>(out));
+  else kernels::lut_s8(tmp, n, reinterpret_cast<const int8_t*>(table), out);
+}
+
 // Residual block r on X ([len][in]; int16 sample for r = 0) into Y ([len][out]); w = 4 work buffers.
 void res_block(const Model& m, const ArenaPlan& plan, int32_t r, int32_t step, const int8_t* X, const int16_t* X16,
                int8_t* const* w, int8_t* Y) {
@@ -53,8 +75,7 @@ void res_block(const Model& m, const ArenaPlan& plan, int32_t r, int32_t step, c
   const int32_t k = d.kernel_size;
   if (r == 0) conv1d_s16_layer(m, b + fmt::unet::kB0Conv, X16, len, in, out, k, w[0]);
   else conv1d_layer(m, b + fmt::unet::kB0Conv, X, len, in, out, k, 1, k / 2, w[0]);
-  norm_layer(m, U, b + fmt::unet::kB0Norm, w[0], len, out, d.groups, w[1]);
-  kernels::lut_s8(w[1], len * out, sec_i8(m, U, b + fmt::unet::kB0Mish, fmt::kTable), w[1]);
+  norm_mish(m, 2 * r, w[0], len, out, w[1], w[0]);
   // FiLM: a = sat32(G + T[step]); scale Sc (int16), bias Bc (int32).
   const int32_t* G = arena_i32(m, plan.film) + film_offset(d, r);
   const int32_t* T = sec_i32(m, U, b + fmt::unet::kFilm, fmt::kTable) + step * 2 * out;
@@ -69,17 +90,20 @@ void res_block(const Model& m, const ArenaPlan& plan, int32_t r, int32_t step, c
     Bc[c] = kernels::detail::requantize(ab, M[out + c], S[out + c]);
   }
   const int32_t* fp = sec_i32(m, U, b + fmt::unet::kFilm, fmt::kParams);
-  kernels::film_s8(w[1], fp[0], len, out, Sc, Bc, fp[1], fp[2], fp[3], w[2]);
+  if (fmt::unet::mish_wide(d, 2 * r))
+    kernels::film_s16_s8(reinterpret_cast<const int16_t*>(w[0]), len, out, Sc, Bc, fp[1], fp[2], fp[3], w[2]);
+  else kernels::film_s8(w[0], fp[0], len, out, Sc, Bc, fp[1], fp[2], fp[3], w[2]);
   conv1d_layer(m, b + fmt::unet::kB1Conv, w[2], len, out, out, k, 1, k / 2, w[0]);
-  norm_layer(m, U, b + fmt::unet::kB1Norm, w[0], len, out, d.groups, w[1]);
-  kernels::lut_s8(w[1], len * out, sec_i8(m, U, b + fmt::unet::kB1Mish, fmt::kTable), w[1]);
+  norm_mish(m, 2 * r + 1, w[0], len, out, w[1], w[0]);
   const int8_t* res = X;
   if (in != out) {
     if (r == 0) conv1d_s16_layer(m, b + fmt::unet::kResConv, X16, len, in, out, 1, w[3]);
     else conv1d_layer(m, b + fmt::unet::kResConv, X, len, in, out, 1, 1, 0, w[3]);
     res = w[3];
   }
-  kernels::add_s8(w[1], res, len * out, add_params(m, U, b + fmt::unet::kResAdd), Y);
+  if (fmt::unet::mish_wide(d, 2 * r + 1))
+    kernels::add_s16_s8(reinterpret_cast<const int16_t*>(w[0]), res, len * out, add_params(m, U, b + fmt::unet::kResAdd), Y);
+  else kernels::add_s8(w[0], res, len * out, add_params(m, U, b + fmt::unet::kResAdd), Y);
 }
 
 // eps = unet(x, step) into the arena's eps.
@@ -124,13 +148,18 @@ void unet(const Model& m, const ArenaPlan& plan, int32_t step) {
   }
   const int32_t d0 = d.down_dims[0], k = d.kernel_size;
   conv1d_layer(m, t + fmt::unet::kFinalConv, X, Ta, d0, d0, k, 1, k / 2, w[0]);
-  norm_layer(m, U, t + fmt::unet::kFinalNorm, w[0], Ta, d0, d.groups, w[1]);
-  kernels::lut_s8(w[1], Ta * d0, sec_i8(m, U, t + fmt::unet::kFinalMish, fmt::kTable), w[1]);
+  const int32_t final_chain = 2 * d.res_blocks();
+  norm_mish(m, final_chain, w[0], Ta, d0, w[1], w[0]);
   int32_t zp;
-  const kernels::Requant rq = conv_requant(m, U, t + fmt::unet::kEpsConv, &zp);
-  kernels::conv1d_s8_s16(w[1], zp, Ta, d0, sec_i8(m, U, t + fmt::unet::kEpsConv, fmt::kWeights),
-                         sec_i32(m, U, t + fmt::unet::kEpsConv, fmt::kBias), Ta, d.action_dim, 1, 1, 0, rq,
-                         arena_i16(m, plan.eps));
+  const uint32_t eps_conv = t + fmt::unet::kEpsConv;
+  const kernels::Requant rq = conv_requant(m, U, eps_conv, &zp);
+  if (fmt::unet::mish_wide(d, final_chain))
+    kernels::conv1d_s16_s16(reinterpret_cast<const int16_t*>(w[0]), Ta, d0, sec_i8(m, U, eps_conv, fmt::kWeights),
+                            reinterpret_cast<const int64_t*>(section(m, fmt::section_id(U, eps_conv, fmt::kBias))), Ta,
+                            d.action_dim, 1, 1, 0, rq, arena_i16(m, plan.eps));
+  else
+    kernels::conv1d_s8_s16(w[0], zp, Ta, d0, sec_i8(m, U, eps_conv, fmt::kWeights), sec_i32(m, U, eps_conv, fmt::kBias),
+                           Ta, d.action_dim, 1, 1, 0, rq, arena_i16(m, plan.eps));
 }
 
 }  // namespace

@@ -17,7 +17,7 @@ namespace dpga {
 namespace fmt {
 
 constexpr uint32_t kMagic = 0x41475044u;  // "DPGA" little-endian
-constexpr uint32_t kVersion = 1;
+constexpr uint32_t kVersion = 2;  // 2: per-tensor int8/int16 choice of the U-Net (off::kUnetWide)
 constexpr uint32_t kHeaderBytes = 1024;   // fixed header, section table follows at this offset
 constexpr uint32_t kAlign = 16;           // every section offset is a multiple of 16
 constexpr uint32_t kCrcStart = 16;        // CRC-32 covers bytes [16, blob_bytes)
@@ -32,6 +32,7 @@ constexpr int32_t kMaxDdimSteps = 16;
 constexpr int32_t kMaxAttnLayers = 8;
 constexpr int32_t kNameBytes = 16;        // NUL-padded names
 constexpr int32_t kTaskNameBytes = 32;
+constexpr int32_t kMaxWideTensors = 128;  // U-Net tensors with an int8/int16 choice (header bytes)
 
 enum Variant : int32_t { kVariantDefault = 0, kVariantCoord = 1, kVariantNoRouting = 2, kVariantNoAttnSup = 3 };
 
@@ -57,6 +58,7 @@ constexpr uint32_t kCameraNames = 288;  // char[4][16]
 constexpr uint32_t kIntrinsics = 352;   // int32[4][4]: fx, fy, cx, cy in Q16 pixels
 constexpr uint32_t kKeypointNames = 416;  // char[4 cameras][4 keypoints][16]
 constexpr uint32_t kKeypointDynamic = 672;  // uint8[4][4], 1 = dynamic (tracked), 0 = static
+constexpr uint32_t kUnetWide = 896;  // uint8[128]: 1 = U-Net activation tensor t is int16 (unet::wide_*)
 }  // namespace off
 
 // Section table entry (16 bytes, at kHeaderBytes + 16 i): id, dtype, offset, bytes (uint32 each).
@@ -70,6 +72,9 @@ struct Dims {
   int32_t d_model, heads, ffn_dim, encoder_layers, decoder_layers;
   int32_t unet_levels, down_dims[kMaxUnetLevels], kernel_size, groups, step_embed_dim;
   int32_t ddim_steps, train_steps, ddim_timesteps[kMaxDdimSteps];
+  // Per U-Net activation tensor t: 1 = int16 (symmetric, zero point 0), 0 = int8. Tensor 2i is
+  // the output of norm chain i's GroupNorm, 2i + 1 that of its Mish (unet::norm_chain_layer).
+  uint8_t unet_wide[kMaxWideTensors];
   // derived
   int32_t feature_rows() const { return image_height / (4 << (stages - 1)); }
   int32_t feature_cols() const { return image_width / (4 << (stages - 1)); }
@@ -95,6 +100,7 @@ inline Dims read_dims(const uint8_t* h) {
   d.kernel_size = g(off::kKernelSize); d.groups = g(off::kGroups); d.step_embed_dim = g(off::kStepEmbedDim);
   d.ddim_steps = g(off::kDdimSteps); d.train_steps = g(off::kTrainSteps);
   for (int i = 0; i < kMaxDdimSteps; ++i) d.ddim_timesteps[i] = g(off::kDdimTimesteps + 4 * i);
+  for (int i = 0; i < kMaxWideTensors; ++i) d.unet_wide[i] = h[off::kUnetWide + i];
   return d;
 }
 
@@ -112,6 +118,7 @@ inline void write_dims(const Dims& d, uint8_t* h) {
   s(off::kKernelSize, d.kernel_size); s(off::kGroups, d.groups); s(off::kStepEmbedDim, d.step_embed_dim);
   s(off::kDdimSteps, d.ddim_steps); s(off::kTrainSteps, d.train_steps);
   for (int i = 0; i < kMaxDdimSteps; ++i) s(off::kDdimTimesteps + 4 * i, d.ddim_timesteps[i]);
+  for (int i = 0; i < kMaxWideTensors; ++i) h[off::kUnetWide + i] = d.unet_wide[i];
 }
 
 // Structural validity of the dimensions (the loader's check before anything else); true = ok.
@@ -146,6 +153,10 @@ inline bool dims_valid(const Dims& d) {
     if (d.ddim_timesteps[i] < 0 || d.ddim_timesteps[i] >= d.train_steps) return false;
   if (d.cond_dim() > 2048) return false;
   if (d.action_dim == d.down_dims[0]) return false;  // the first block's residual must be a conv (int16 input)
+  // int8/int16 flags: 0 or 1 for the model's tensors, 0 beyond them.
+  const int32_t wide_tensors = 2 * (2 * d.res_blocks() + 1);
+  for (int i = 0; i < kMaxWideTensors; ++i)
+    if (d.unet_wide[i] > (i < wide_tensors ? 1 : 0)) return false;
   return true;
 }
 
@@ -221,6 +232,18 @@ inline void res_channels(const Dims& d, int32_t r, int32_t* in, int32_t* out, in
     *len = Ta >> (L - 1 - j);
   }
 }
+// Norm chains (conv -> GroupNorm -> Mish): chain 2r = block0 of residual block r, 2r + 1 = its
+// block1, 2 R = the final block. Their GroupNorm and Mish outputs are the tensors with an int8 /
+// int16 choice (Dims::unet_wide): everything between a conv's accumulator and the next conv's
+// input that is not itself a conv input. Consumers: block0 -> FiLM, block1 -> the residual add
+// (in1), final -> the eps conv.
+inline int32_t norm_chains(const Dims& d) { return 2 * d.res_blocks() + 1; }
+inline uint32_t norm_chain_layer(const Dims& d, int32_t i) {  // layer number of chain i's GroupNorm
+  if (i == 2 * d.res_blocks()) return tail_base(d) + kFinalNorm;
+  return res_base(uint32_t(i / 2)) + (i % 2 == 0 ? kB0Norm : kB1Norm);
+}
+inline bool norm_wide(const Dims& d, int32_t chain) { return d.unet_wide[2 * chain] != 0; }
+inline bool mish_wide(const Dims& d, int32_t chain) { return d.unet_wide[2 * chain + 1] != 0; }
 }  // namespace unet
 
 // Global layer numbers (component kGlobal).
@@ -265,6 +288,13 @@ void for_each_section(const Dims& d, Fn&& f) {
     f(section_id(comp, layer, kGamma), kI16, uint32_t(c));
   };
   auto lut8 = [&](uint32_t comp, uint32_t layer) { f(section_id(comp, layer, kTable), kI8, 256u); };
+  // Mish of U-Net norm chain i: int8 in/out 256 x int8; int8 in, int16 out 256 x int16; int16 in:
+  // 513 x int16 (interpolated, docs/fixed-point.md), entries in the output type's range.
+  auto mish = [&](uint32_t layer, int32_t chain) {
+    if (unet::norm_wide(d, chain)) f(section_id(kUnet, layer, kTable), kI16, 513u);
+    else if (unet::mish_wide(d, chain)) f(section_id(kUnet, layer, kTable), kI16, 256u);
+    else lut8(kUnet, layer);
+  };
   const int32_t E = d.d_model, F = d.ffn_dim, L = d.tokens(), K = d.keypoints;
   auto attention = [&](uint32_t comp, uint32_t base) {
     conv(comp, base + enc::kAttnQ, E, E * E, false);
@@ -342,7 +372,7 @@ void for_each_section(const Dims& d, Fn&& f) {
     const bool s16_in = (r == 0);  // the first block reads the int16 sample x_t
     conv(kUnet, b + unet::kB0Conv, out, out * k * in, s16_in);
     norm(kUnet, b + unet::kB0Norm, out);
-    lut8(kUnet, b + unet::kB0Mish);
+    mish(b + unet::kB0Mish, 2 * r);
     f(section_id(kUnet, b + unet::kFilm, kParams), kI32, kFilmParams);
     f(section_id(kUnet, b + unet::kFilm, kWeights), kI8, uint32_t(2 * out * Dg));
     f(section_id(kUnet, b + unet::kFilm, kMult), kI32, uint32_t(2 * out));
@@ -350,7 +380,7 @@ void for_each_section(const Dims& d, Fn&& f) {
     f(section_id(kUnet, b + unet::kFilm, kTable), kI32, uint32_t(d.ddim_steps * 2 * out));
     conv(kUnet, b + unet::kB1Conv, out, out * k * out, false);
     norm(kUnet, b + unet::kB1Norm, out);
-    lut8(kUnet, b + unet::kB1Mish);
+    mish(b + unet::kB1Mish, 2 * r + 1);
     if (in != out) conv(kUnet, b + unet::kResConv, out, out * in, s16_in);
     add(kUnet, b + unet::kResAdd);
   }
@@ -366,8 +396,9 @@ void for_each_section(const Dims& d, Fn&& f) {
   const int32_t d0 = d.down_dims[0];
   conv(kUnet, t + unet::kFinalConv, d0, d0 * k * d0, false);
   norm(kUnet, t + unet::kFinalNorm, d0);
-  lut8(kUnet, t + unet::kFinalMish);
-  conv(kUnet, t + unet::kEpsConv, d.action_dim, d.action_dim * d0, false);
+  mish(t + unet::kFinalMish, 2 * R);
+  // An int16 final Mish makes the eps conv an int16-input conv (int64 bias).
+  conv(kUnet, t + unet::kEpsConv, d.action_dim, d.action_dim * d0, unet::mish_wide(d, 2 * R));
   // Globals.
   f(section_id(kGlobal, glob::kDdim, kTable), kI64, uint32_t(4 * d.ddim_steps));
   f(section_id(kGlobal, glob::kNormalizer, kConst), kI32, uint32_t(d.state_dim));

@@ -1,0 +1,98 @@
+// Kernels for the U-Net's int16 activation tensors (kernels/wide.h; docs/fixed-point.md §7,
+// "int16 activations"). Portable loops; the only Arm-specific forms are saturating adds (QADD),
+// which give the same int32 as the int64 sums they replace.
+#include "wide.h"
+
+#include "dpga_shared/fixed_point.h"
+#include "requant_internal.h"
+
+namespace dpga {
+namespace kernels {
+namespace {
+
+// t[i] + round_half_away((t[i+1] - t[i]) f / 128) at u = x + 32768 (lut_s16's interpolation).
+inline int32_t interpolate513(const int16_t* table, int32_t x) {
+  const int32_t u = x + 32768;
+  const int32_t idx = u >> 7, frac = u & 127;
+  const int32_t base = table[idx];
+  return base + fx::rounding_divide_by_pot((table[idx + 1] - base) * frac, 7);
+}
+
+inline int32_t sat_add32(int32_t a, int32_t b) {
+#if defined(__ARM_FEATURE_DSP)
+  return __builtin_arm_qadd(a, b);
+#else
+  return fx::saturate_to_int32(static_cast<int64_t>(a) + b);
+#endif
+}
+
+inline int8_t out8(int32_t requantized, int32_t zp) {
+  return fx::saturate_to_int8(sat_add32(requantized, zp));
+}
+
+}  // namespace
+
+void lut_s16_s8(const int16_t* in, int32_t count, const int16_t* table513, int8_t* out) {
+  for (int32_t i = 0; i < count; ++i) out[i] = fx::saturate_to_int8(interpolate513(table513, in[i]));
+}
+
+void lut_s8_s16(const int8_t* in, int32_t count, const int16_t* table256, int16_t* out) {
+  const int16_t* centre = table256 + 128;
+  for (int32_t i = 0; i < count; ++i) out[i] = centre[in[i]];
+}
+
+void film_s16_s8(const int16_t* h, int32_t len, int32_t channels, const int16_t* scale, const int32_t* bias,
+                 int32_t multiplier, int32_t shift, int32_t out_zero_point, int8_t* out) {
+  const detail::Rescale rs = detail::make_rescale(multiplier, shift);
+  for (int32_t t = 0; t < len; ++t)
+    for (int32_t c = 0; c < channels; ++c) {
+      // |Sc h| <= 2^30: the int32 product is exact and the saturated int64 sum is a saturating add.
+      const int32_t pre = sat_add32(scale[c] * h[t * channels + c], bias[c]);
+      out[t * channels + c] = out8(detail::rescale(rs, pre), out_zero_point);
+    }
+}
+
+void add_s16_s8(const int16_t* in1, const int8_t* in2, int32_t count, const AddParams& p, int8_t* out) {
+  const detail::Rescale r1 = detail::make_rescale(p.multiplier1, p.shift1);
+  const detail::Rescale r2 = detail::make_rescale(p.multiplier2, p.shift2);
+  const detail::Rescale ro = detail::make_rescale(p.out_multiplier, p.out_shift);
+  const int32_t zp1 = p.zero_point1, zp2 = p.zero_point2, left = p.left_shift, zpo = p.out_zero_point;
+  const int32_t lo = p.act_min, hi = p.act_max;
+  // The int8 input's rescaled value depends on its byte alone: one 256-entry table.
+  int32_t table2[256];
+  for (int32_t v = -128; v < 128; ++v) table2[v + 128] = detail::rescale(r2, detail::saturating_left_shift(v - zp2, left));
+  const int32_t* t2 = table2 + 128;
+  for (int32_t i = 0; i < count; ++i) {
+    // in1 - zp1 stays within int32 for |zp1| < 2^31 - 2^15 (the loader keeps zp1 in int16).
+    const int32_t x1 = detail::rescale(r1, detail::saturating_left_shift(in1[i] - zp1, left));
+    const int32_t sum = sat_add32(x1, t2[in2[i]]);
+    const int32_t v = detail::rescale(ro, sum);
+    int32_t s = sat_add32(v, zpo);
+    s = s < lo ? lo : (s > hi ? hi : s);
+    out[i] = static_cast<int8_t>(s);
+  }
+}
+
+void conv1d_s16_s16(const int16_t* in, int32_t in_len, int32_t in_c, const int8_t* weights, const int64_t* bias,
+                    int32_t out_len, int32_t out_c, int32_t k, int32_t stride, int32_t pad, const Requant& rq,
+                    int16_t* out) {
+  for (int32_t t = 0; t < out_len; ++t) {
+    const int32_t i0 = t * stride - pad;
+    const int32_t j_lo = i0 < 0 ? -i0 : 0;
+    const int32_t j_hi = i0 + k > in_len ? in_len - i0 : k;
+    for (int32_t oc = 0; oc < out_c; ++oc) {
+      int64_t acc = bias != nullptr ? bias[oc] : 0;
+      for (int32_t j = j_lo; j < j_hi; ++j) {
+        const int16_t* x = in + (i0 + j) * in_c;
+        const int8_t* w = weights + (oc * k + j) * in_c;
+        int32_t row = 0;  // in_c * 32768 * 127 < 2^31 for in_c <= 512
+        for (int32_t c = 0; c < in_c; ++c) row += x[c] * w[c];
+        acc += row;
+      }
+      out[t * out_c + oc] = static_cast<int16_t>(detail::output_stage64(acc, rq, oc));
+    }
+  }
+}
+
+}  // namespace kernels
+}  // namespace dpga

@@ -1,0 +1,199 @@
+// The int16-activation kernels of the U-Net (target/src/kernels/wide.h) against naive loops
+// written from docs/fixed-point.md §7 ("int16 activations"), on every architecture (the Arm builds
+// take the QADD forms), plus one hash of all outputs that must be identical everywhere.
+#include "dpga/dpga.h"
+#include "dpga_shared/crc32.h"
+#include "dpga_shared/fixed_point.h"
+#include "dpga_shared/philox.h"
+#include "harness.h"
+#include "../../target/src/kernels/wide.h"
+
+using namespace dpga;
+using namespace dpga::kernels;
+
+namespace {
+
+uint32_t g_hash = 0;
+void hash_bytes(const void* p, size_t n) { g_hash = crc32_update(g_hash, p, n); }
+
+// Deterministic values in [lo, hi].
+int32_t draw(uint32_t stream, uint32_t i, int32_t lo, int32_t hi) {
+  const Philox4x32 b = philox_block(91, i, stream);
+  return lo + static_cast<int32_t>(b.v[0] % static_cast<uint32_t>(hi - lo + 1));
+}
+void fill_s16(int16_t* p, int32_t n, uint32_t stream) {
+  for (int32_t i = 0; i < n; ++i) p[i] = static_cast<int16_t>(draw(stream, uint32_t(i), -32768, 32767));
+  if (n >= 2) {  // the ends of the range
+    p[0] = -32768;
+    p[1] = 32767;
+  }
+}
+void fill_s8(int8_t* p, int32_t n, uint32_t stream) {
+  for (int32_t i = 0; i < n; ++i) p[i] = static_cast<int8_t>(draw(stream, uint32_t(i), -128, 127));
+}
+
+int64_t clamp64(int64_t v, int64_t lo, int64_t hi) { return v < lo ? lo : (v > hi ? hi : v); }
+// round half away from zero of v / 2^e (e >= 1), by the definition.
+int64_t rhaz(int64_t v, int e) {
+  const int64_t d = int64_t{1} << e;
+  const int64_t q = (v < 0 ? -v : v) / d, r = (v < 0 ? -v : v) % d;
+  const int64_t m = q + (2 * r >= d ? 1 : 0);
+  return v < 0 ? -m : m;
+}
+
+// Interpolated table: t[i] + rhaz((t[i+1] - t[i]) f / 128), i = (x + 32768) / 128.
+int64_t interp_naive(const int16_t* t, int32_t x) {
+  const int64_t u = int64_t{x} + 32768, i = u / 128, f = u % 128;
+  return t[i] + rhaz((int64_t{t[i + 1]} - t[i]) * f, 7);
+}
+
+void test_tables() {
+  static int16_t t513[513], t256[256], x[65536], out16[65536];
+  static int8_t out8[65536], x8[256];
+  for (int32_t i = 0; i < 513; ++i) t513[i] = static_cast<int16_t>(draw(3, uint32_t(i), -32768, 32767));
+  t513[0] = -32768;  // steepest segments at the ends: differences of +-65535
+  t513[1] = 32767;
+  t513[511] = 32767;
+  t513[512] = -32768;
+  for (int32_t i = 0; i < 65536; ++i) x[i] = static_cast<int16_t>(i - 32768);
+  lut_s16(x, 65536, t513, out16);
+  lut_s16_s8(x, 65536, t513, out8);
+  int32_t bad16 = 0, bad8 = 0;
+  for (int32_t i = 0; i < 65536; ++i) {
+    const int64_t v = interp_naive(t513, x[i]);
+    bad16 += out16[i] != clamp64(v, -32768, 32767);
+    bad8 += out8[i] != clamp64(v, -128, 127);
+  }
+  DPGA_CHECK_EQ(bad16, 0);
+  DPGA_CHECK_EQ(bad8, 0);
+  hash_bytes(out16, sizeof out16);
+  hash_bytes(out8, sizeof out8);
+  // Known answer: a linear table (t[i] = i - 256) interpolates to (x + 32768) / 128 - 256 rounded.
+  for (int32_t i = 0; i < 513; ++i) t513[i] = static_cast<int16_t>(i - 256);
+  const int16_t probe[4] = {-32768, -32704, 64, 32767};  // u = 0, 64 (half: rounds up), 32832, 65535
+  int8_t got[4];
+  lut_s16_s8(probe, 4, t513, got);
+  DPGA_CHECK_EQ(got[0], -128);  // t[0] = -256 saturates
+  DPGA_CHECK_EQ(got[1], -128);
+  DPGA_CHECK_EQ(got[2], 1);     // 32832 / 128 - 256 = 0.5 -> 1
+  DPGA_CHECK_EQ(got[3], 127);
+  for (int32_t i = 0; i < 256; ++i) {
+    t256[i] = static_cast<int16_t>(draw(4, uint32_t(i), -32768, 32767));
+    x8[i] = static_cast<int8_t>(i - 128);
+  }
+  lut_s8_s16(x8, 256, t256, out16);
+  int32_t bad = 0;
+  for (int32_t i = 0; i < 256; ++i) bad += out16[i] != t256[x8[i] + 128];
+  DPGA_CHECK_EQ(bad, 0);
+  hash_bytes(out16, 512);
+}
+
+void test_film() {
+  constexpr int32_t kLen = 9, kCh = 13;
+  static int16_t h[kLen * kCh], sc[kCh];
+  static int32_t bias[kCh];
+  static int8_t out[kLen * kCh];
+  fill_s16(h, kLen * kCh, 5);
+  for (int32_t c = 0; c < kCh; ++c) {
+    sc[c] = static_cast<int16_t>(draw(6, uint32_t(c), -32768, 32767));
+    bias[c] = draw(7, uint32_t(c), -2000000000, 2000000000);
+  }
+  sc[0] = -32768;  // with h = -32768: the largest product, 2^30
+  bias[1] = 2147483647;  // saturating sums
+  bias[2] = -2147483647 - 1;
+  const int32_t mults[3] = {1 << 30, 2147483647, 1518500250}, shifts[3] = {-20, 1, -31}, zps[3] = {0, -128, 77};
+  int32_t bad = 0;
+  for (int32_t k = 0; k < 3; ++k) {
+    film_s16_s8(h, kLen, kCh, sc, bias, mults[k], shifts[k], zps[k], out);
+    for (int32_t t = 0; t < kLen; ++t)
+      for (int32_t c = 0; c < kCh; ++c) {
+        const int32_t pre = fx::saturate_to_int32(int64_t{sc[c]} * h[t * kCh + c] + bias[c]);
+        const int64_t v = int64_t{fx::requantize(pre, mults[k], shifts[k])} + zps[k];
+        bad += out[t * kCh + c] != clamp64(fx::saturate_to_int32(v), -128, 127);
+      }
+    hash_bytes(out, sizeof out);
+  }
+  DPGA_CHECK_EQ(bad, 0);
+}
+
+void test_add() {
+  static int16_t a[700];
+  static int8_t b[700], out[700];
+  fill_s16(a, 700, 8);
+  fill_s8(b, 700, 9);
+  // left shift 15 (the quantizer's for an int16 input), one that saturates, non-plain rescales.
+  const AddParams params[] = {{0, 1518500250, -9, -7, 1073741824, 0, 15, 1431655765, -14, 5, -128, 127},
+                              {0, 2147483647, 0, 127, 1200000000, -3, 17, 1900000000, -8, -9, -100, 90},
+                              {3, 1073741824, 2, -128, 1300000000, 1, 15, 1431655765, -19, 0, -128, 127}};
+  int32_t bad = 0;
+  for (const AddParams& p : params) {
+    add_s16_s8(a, b, 700, p, out);
+    for (int32_t i = 0; i < 700; ++i) {
+      const int32_t x1 = fx::requantize(fx::saturating_left_shift(a[i] - p.zero_point1, p.left_shift), p.multiplier1, p.shift1);
+      const int32_t x2 = fx::requantize(fx::saturating_left_shift(b[i] - p.zero_point2, p.left_shift), p.multiplier2, p.shift2);
+      const int32_t sum = fx::saturate_to_int32(int64_t{x1} + x2);
+      const int64_t v = fx::saturate_to_int32(int64_t{fx::requantize(sum, p.out_multiplier, p.out_shift)} + p.out_zero_point);
+      bad += out[i] != clamp64(v, p.act_min, p.act_max);
+    }
+    hash_bytes(out, sizeof out);
+  }
+  DPGA_CHECK_EQ(bad, 0);
+}
+
+void test_conv1d_s16_s16() {
+  constexpr int32_t kLen = 11, kIn = 32, kOut = 7, kK = 3;
+  static int16_t x[kLen * kIn], out[kLen * kOut];
+  static int8_t w[kOut * kK * kIn];
+  static int64_t bias[kOut];
+  static int32_t mult[kOut], shift[kOut];
+  fill_s16(x, kLen * kIn, 10);
+  fill_s8(w, kOut * kK * kIn, 11);
+  for (int32_t c = 0; c < kOut; ++c) {
+    bias[c] = int64_t{draw(12, uint32_t(c), -1000000000, 1000000000)} * 64;
+    mult[c] = static_cast<int32_t>(0x40000000u | static_cast<uint32_t>(draw(13, uint32_t(c), 0, 0x3FFFFFFF)));
+    shift[c] = -draw(14, uint32_t(c), 4, 14);
+  }
+  const Requant rq{mult, shift, 1, 3, -30000, 30000};
+  for (int32_t pad = 0; pad <= 1; ++pad) {
+    const int32_t out_len = kLen + 2 * pad - kK + 1;
+    conv1d_s16_s16(x, kLen, kIn, w, bias, out_len, kOut, kK, 1, pad, rq, out);
+    int32_t bad = 0;
+    for (int32_t t = 0; t < out_len; ++t)
+      for (int32_t oc = 0; oc < kOut; ++oc) {
+        int64_t acc = bias[oc];
+        for (int32_t j = 0; j < kK; ++j) {
+          const int32_t i = t - pad + j;
+          if (i < 0 || i >= kLen) continue;  // padding reads 0
+          for (int32_t c = 0; c < kIn; ++c) acc += int64_t{x[i * kIn + c]} * w[(oc * kK + j) * kIn + c];
+        }
+        const int64_t v = int64_t{fx::requantize64(acc, mult[oc], shift[oc])} + rq.out_zero_point;
+        bad += out[t * kOut + oc] != clamp64(v, rq.act_min, rq.act_max);
+      }
+    DPGA_CHECK_EQ(bad, 0);
+    hash_bytes(out, static_cast<size_t>(out_len * kOut) * 2);
+  }
+}
+
+constexpr uint32_t kWideHash = 0x53ccd641u;  // x86-64, aarch64, armhf, Cortex-M (the same bytes)
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  test_tables();
+  test_film();
+  test_add();
+  test_conv1d_s16_s16();
+#if defined(__linux__)
+  if (argc > 1 && argv[1][0] == '-') {
+    harness::print("kernels_wide ");
+    harness::print_hex32(g_hash);
+    harness::print("\n");
+    return 0;
+  }
+#else
+  (void)argc;
+  (void)argv;
+#endif
+  harness::check_hash(g_hash, kWideHash, "kernels_wide_hash");
+  return harness::finish();
+}
