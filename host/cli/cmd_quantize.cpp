@@ -27,7 +27,7 @@ struct Args {
   int calib = 48, heldout = 16, int16_select = 32, int16_max = fmt::kMaxWideTensors;
   double range_percentile = 100.0;
   long long random_init = -1;
-  bool raw_weights = false, json = false;
+  bool raw_weights = false, json = false, int16_all = false;
 } args;
 
 // Observation windows (To frames ending at t, padded with the first frame) from the dataset.
@@ -117,6 +117,10 @@ void run() {
   quant::WideOptions wide;
   wide.select_samples = args.int16_select;
   wide.max_tensors = args.int16_max;
+  if (args.int16_all) {  // every candidate int16, no measurement (experiments)
+    wide.fixed.assign(fmt::kMaxWideTensors, 0);
+    for (int t = 0; t < 2 * fmt::unet::norm_chains(dims); ++t) wide.fixed[t] = 1;
+  }
   quant::WideReport wide_report;
   quant::QuantizedModel m = quant::quantize_model(*net, sn, an, calib, task, args.range_percentile, wide, &wide_report);
   if (!eps.empty()) {
@@ -183,6 +187,7 @@ cli::Command quantize_command("quantize", "quantize a checkpoint into a .dpga mo
       ->check(CLI::Range(0, 100000));
   app.add_option("--int16-max", args.int16_max, "at most this many int16 U-Net tensors (budget)")
       ->check(CLI::Range(0, fmt::kMaxWideTensors));
+  app.add_flag("--int16-all", args.int16_all, "every U-Net GroupNorm / Mish output int16 (no measurement)");
   cli::add_json_flag(app, args.json);
   app.callback(run);
 }, 40);
