@@ -3,6 +3,7 @@
 // model on synthetic frames (the shape-only model behind the golden vectors until a trained one
 // exists).
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 
@@ -23,7 +24,7 @@ namespace {
 using namespace dpga;
 
 struct Args {
-  std::string ckpt, data, out, header, name = "kDpgaModel", config = "models/configs/m7.json", task;
+  std::string ckpt, data, out, header, name = "kDpgaModel", config = "models/configs/m7.json", task, variant = "default";
   int calib = 48, heldout = 16;
   double range_percentile = 100.0;
   long long random_init = -1;
@@ -59,6 +60,20 @@ std::vector<quant::PolicySample> windows(const std::vector<data::Episode>& eps, 
       }
       s.frames.push_back(std::move(f));
       for (int j = 0; j < cfg.state_dim; ++j) s.state.push_back(ep.joint_pos(tt, j));
+      // mop-*: the annotated keypoints as marker positions (NaN = not annotated: no marker).
+      std::vector<double> px;
+      for (const std::string& cam : cfg.cameras)
+        for (int c = 0; c < static_cast<int>(ep.cameras.size()); ++c) {
+          if (ep.cameras[c].name != cam) continue;
+          const int K = cfg.attention.keypoints_per_camera;
+          const bool have = c < static_cast<int>(ep.camera_keypoints.size()) &&
+                            ep.camera_keypoints[c].has_annotation() && ep.camera_keypoints[c].annotated.rows() > tt &&
+                            ep.num_keypoints() == K;
+          for (int k = 0; k < 2 * K; ++k)
+            px.push_back(have && ep.camera_keypoints[c].valid(tt, k / 2, K) ? ep.camera_keypoints[c].annotated(tt, k)
+                                                                            : std::nan(""));
+        }
+      s.marker_px.push_back(std::move(px));
     }
     out.push_back(std::move(s));
   }
@@ -68,7 +83,7 @@ std::vector<quant::PolicySample> windows(const std::vector<data::Episode>& eps, 
 void run() {
   require(!args.out.empty(), "--out is required");
   check_writable_destination(args.out);
-  std::unique_ptr<policy::DpgaNet<float>> net;
+  std::unique_ptr<policy::PolicyNet<float>> net;
   policy::Normalizer sn, an;
   std::vector<quant::PolicySample> calib, held;
   std::vector<data::Episode> eps;
@@ -76,7 +91,9 @@ void run() {
   if (args.random_init >= 0) {
     require(args.ckpt.empty(), "--random-init and --ckpt are exclusive");
     const policy::PolicyConfig cfg = policy::PolicyConfig::load(args.config);
-    net = std::make_unique<policy::DpgaNet<float>>(cfg, policy::Variant::kDefault, static_cast<uint64_t>(args.random_init));
+    const policy::Variant variant = policy::parse_variant(args.variant);
+    quant::dims_of(cfg, variant);  // refuses variants without a format
+    net = policy::make_policy_net<float>(cfg, variant, static_cast<uint64_t>(args.random_init));
     sn.min.assign(cfg.state_dim, -3.1416);
     sn.max.assign(cfg.state_dim, 3.1416);
     an = sn;
@@ -96,7 +113,7 @@ void run() {
       throw Error(std::string("checkpoint metadata is malformed: ") + e.what());
     }
     quant::dims_of(cfg, variant);  // refuses variants without a format before any work
-    net = std::make_unique<policy::DpgaNet<float>>(cfg, variant, 0);
+    net = policy::make_policy_net<float>(cfg, variant, 0);
     policy::load_weights(ck, args.raw_weights ? "param/" : "ema/", net->params());
     require(std::filesystem::exists(args.data), "dataset '" + args.data + "' does not exist");
     eps = data::read_dataset(args.data);
@@ -161,6 +178,7 @@ cli::Command quantize_command("quantize", "quantize a checkpoint into a .dpga mo
   app.add_option("--heldout", args.heldout, "held-out samples for the report")->check(CLI::Range(1, 100000));
   app.add_option("--random-init", args.random_init, "quantize a randomly initialised model (this seed) on synthetic frames");
   app.add_option("--config", args.config, "model config for --random-init");
+  app.add_option("--variant", args.variant, "variant for --random-init (default, coord, ..., dp, mop-box, mop-point)");
   app.add_option("--task", args.task, "task name stored in the blob");
   app.add_option("--range-percentile", args.range_percentile,
                  "clip activation ranges to this central percentile of the calibration values (100 = min/max)")

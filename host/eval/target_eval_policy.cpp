@@ -19,6 +19,9 @@ const char* variant_of(int32_t v) {
     case fmt::kVariantCoord: return "coord";
     case fmt::kVariantNoRouting: return "no-routing";
     case fmt::kVariantNoAttnSup: return "no-attn-sup";
+    case fmt::kVariantDp: return "dp";
+    case fmt::kVariantMopBox: return "mop-box";
+    case fmt::kVariantMopPoint: return "mop-point";
   }
   return "unknown";
 }
@@ -64,8 +67,9 @@ class TargetEvalPolicy : public EvalPolicy {
     info_.action_execute = d.action_execute;
     info_.state_dim = d.state_dim;
     info_.action_dim = d.action_dim;
-    info_.predicts_keypoints = true;
-    info_.uses_overrides = true;
+    // dp: no keypoints, no prompts; mop-*: the overrides are the prompts the target draws as markers.
+    info_.predicts_keypoints = !fmt::is_global_family(d.variant);
+    info_.uses_overrides = d.variant != fmt::kVariantDp;
     actions_.resize(static_cast<size_t>(d.action_horizon) * d.action_dim);
     kp_.resize(static_cast<size_t>(d.cameras) * d.keypoints * 2);
     tracked_.resize(static_cast<size_t>(d.cameras) * d.keypoints);
@@ -107,8 +111,10 @@ class TargetEvalPolicy : public EvalPolicy {
     StepResult r;
     r.actions.resize(actions_.size());
     for (size_t i = 0; i < actions_.size(); ++i) r.actions[i] = actions_[i] / 65536.0;
-    r.keypoints_px.resize(kp_.size());
-    for (size_t i = 0; i < kp_.size(); ++i) r.keypoints_px[i] = kp_[i] / 65536.0;
+    if (info_.predicts_keypoints) {
+      r.keypoints_px.resize(kp_.size());
+      for (size_t i = 0; i < kp_.size(); ++i) r.keypoints_px[i] = kp_[i] / 65536.0;
+    }
     r.override_px.assign(static_cast<size_t>(C * K * 2), 0.0);
     r.override_on.assign(static_cast<size_t>(C * K), 0);
     for (int i = 0; i < C * K; ++i) {
@@ -122,6 +128,7 @@ class TargetEvalPolicy : public EvalPolicy {
   std::vector<double> predict_keypoints(const Frame& f) override {
     reset(Overrides{});
     step(f, 0);
+    if (!info_.predicts_keypoints) return {};
     std::vector<double> r(kp_.size());
     for (size_t i = 0; i < kp_.size(); ++i) r[i] = kp_[i] / 65536.0;
     return r;

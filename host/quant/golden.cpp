@@ -147,7 +147,7 @@ GoldenInputs plan_golden_episodes(const fmt::Dims& d, std::vector<GoldenFrame> f
       ep.seeds.push_back(static_cast<int64_t>(rng.next_u64()));
     }
     const std::vector<int32_t>& lab = in.frames[e].label_px;
-    for (int c = 0; c < C; ++c)
+    for (int c = 0; c < C && d.variant != fmt::kVariantDp; ++c)  // dp takes no prompts
       for (int k = 0; k < K; ++k) {
         // Keypoint 0 of each camera is the task's dynamic one in every task (docs/sim.md).
         const bool first = k == 0, pick = e == 1 || e == 5 ? first : e == 2 ? !first : e == 3 || e == 4 || e == 6;
@@ -207,8 +207,10 @@ GoldenSet make_golden(const QuantizedModel& m, const std::vector<uint8_t>& blob,
       g[q + "track_status"] = arr(fmt::kU8, t.track_status);
       g[q + "lost_count"] = arr(fmt::kI32, t.lost_count);
       if (call == kCallTrack) continue;
-      g[q + "keypoints_unit_q16"] = arr(fmt::kI32, t.keypoints_unit);
-      g[q + "keypoints_px_q16"] = arr(fmt::kI32, t.keypoints_px);
+      if (!fmt::is_global_family(d.variant)) {  // the dp family predicts no keypoints
+        g[q + "keypoints_unit_q16"] = arr(fmt::kI32, t.keypoints_unit);
+        g[q + "keypoints_px_q16"] = arr(fmt::kI32, t.keypoints_px);
+      }
       g[q + "features"] = arr(fmt::kI8, t.features);
       if (call != kCallStep) continue;
       ++steps;

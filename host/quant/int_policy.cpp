@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cstring>
 
+#include "policy/markers.h"
 #include "util/error.h"
 
 namespace dpga::quant {
@@ -29,6 +30,7 @@ void IntPolicy::reset(const std::vector<IntClick>& clicks) {
   history_.clear();
   tracked_frames_ = 0;
   const int32_t wmax = (d.image_width - 1) * 65536, hmax = (d.image_height - 1) * 65536;
+  require(d.variant != fmt::kVariantDp || clicks.empty(), "int policy: a dp model takes no keypoint prompts");
   for (const IntClick& c : clicks) {
     require(c.camera >= 0 && c.camera < d.cameras && c.keypoint >= 0 && c.keypoint < d.keypoints,
             "int policy: click for a camera / keypoint the model does not have");
@@ -77,6 +79,18 @@ void IntPolicy::encode(const std::vector<const uint8_t*>& rgb, const int32_t* st
   const size_t image_bytes = static_cast<size_t>(d.image_width) * d.image_height * 3;
   std::vector<uint8_t> frame(image_bytes * d.cameras);
   for (int c = 0; c < d.cameras; ++c) std::memcpy(frame.data() + c * image_bytes, rgb[c], image_bytes);
+  if (fmt::draws_markers(d.variant)) {
+    // MOP: the prompt keypoints at their tracked positions, drawn by the host's marker code.
+    const policy::MarkerKind kind =
+        d.variant == fmt::kVariantMopBox ? policy::MarkerKind::kBox : policy::MarkerKind::kPoint;
+    std::vector<double> px(static_cast<size_t>(2) * K);
+    for (int c = 0; c < d.cameras; ++c) {
+      for (int i = 0; i < 2 * K; ++i) px[i] = override_px_[static_cast<size_t>(c) * K * 2 + i] / 65536.0;
+      policy::draw_markers_hwc(frame.data() + c * image_bytes, d.image_width, d.image_height, px.data(),
+                               overridden_.data() + static_cast<size_t>(c) * K, K, kind,
+                               policy::default_marker_style(d.image_width));
+    }
+  }
   Encoded e;
   e.frame = ref_.encode_frame(frame.data());
   e.state.assign(state_q16, state_q16 + d.state_dim);
@@ -87,7 +101,9 @@ void IntPolicy::encode(const std::vector<const uint8_t*>& rgb, const int32_t* st
       e.overrides.unit_q16[2 * i] = pixel_to_unit_q16(override_px_[2 * i], d.image_width);
       e.overrides.unit_q16[2 * i + 1] = pixel_to_unit_q16(override_px_[2 * i + 1], d.image_height);
     }
-  for (int c = 0; c < d.cameras; ++c) {
+  for (int c = 0; c < d.cameras && fmt::is_global_family(d.variant); ++c)  // g [E], no keypoints
+    t->features.insert(t->features.end(), e.frame.cameras[c].features.begin(), e.frame.cameras[c].features.end());
+  for (int c = 0; c < d.cameras && !fmt::is_global_family(d.variant); ++c) {
     const CameraTrace& ct = e.frame.cameras[c];
     t->features.insert(t->features.end(), ct.features.begin(), ct.features.begin() + static_cast<size_t>(K) * E);
     for (int k = 0; k < 2 * K; ++k) {

@@ -212,6 +212,21 @@ class Graph {
     return y;
   }
 
+  // softmax_s8_s16 per row of [rows][cols] (Q15 out).
+  static void softmax(const int8_t* x, int rows, int cols, const Vec& table, int16_t* P) {
+    for (int m = 0; m < rows; ++m) {
+      const int8_t* s = x + static_cast<size_t>(m) * cols;
+      const int mx = *std::max_element(s, s + cols);
+      uint32_t S = 0;
+      for (int n = 0; n < cols; ++n) S += static_cast<uint32_t>(table[mx - s[n]]);
+      const uint64_t inv = ((uint64_t{1} << 30) + S / 2) / S;
+      for (int n = 0; n < cols; ++n) {
+        const uint64_t e = static_cast<uint64_t>(table[mx - s[n]]);
+        P[static_cast<size_t>(m) * cols + n] = static_cast<int16_t>(std::min<uint64_t>(32767, (e * inv + (1u << 14)) >> 15));
+      }
+    }
+  }
+
   // Multi-head attention at base `a` of component `comp` (model-format.md §3.1).
   std::vector<int8_t> attention(const std::vector<int8_t>& q_in, int Lq, const std::vector<int8_t>& k_in,
                                 const std::vector<int8_t>& v_in, int Lk, uint32_t comp, uint32_t a) const {
@@ -235,18 +250,7 @@ class Graph {
                    (int32_t{K[static_cast<size_t>(n) * E + h * D + j]} - int32_t(sp[1]));
           scores[static_cast<size_t>(m) * Lk + n] = static_cast<int8_t>(out_stage(acc, sp[2], sp[3], sp[4], -128, 127));
         }
-      // softmax_s8_s16 per row.
-      for (int m = 0; m < Lq; ++m) {
-        const int8_t* s = &scores[static_cast<size_t>(m) * Lk];
-        const int mx = *std::max_element(s, s + Lk);
-        uint32_t S = 0;
-        for (int n = 0; n < Lk; ++n) S += static_cast<uint32_t>(table[mx - s[n]]);
-        const uint64_t inv = ((uint64_t{1} << 30) + S / 2) / S;
-        for (int n = 0; n < Lk; ++n) {
-          const uint64_t e = static_cast<uint64_t>(table[mx - s[n]]);
-          P[static_cast<size_t>(m) * Lk + n] = static_cast<int16_t>(std::min<uint64_t>(32767, (e * inv + (1u << 14)) >> 15));
-        }
-      }
+      softmax(scores.data(), Lq, Lk, table, P.data());
       // pv_s16_s8.
       for (int m = 0; m < Lq; ++m)
         for (int n = 0; n < D; ++n) {
@@ -263,6 +267,39 @@ class Graph {
   const QuantizedModel& m_;
   const fmt::Dims& d_;
 };
+
+// dp family (model-format.md 3.6) after the backbone: pool conv -> spatial softmax -> expected
+// coordinates -> linear = g.
+void encode_global(const Graph& g, const fmt::Dims& d, uint32_t comp, int h, int w, int cb, CameraTrace& tr) {
+  const int nk = d.spatial_keypoints, L = h * w, E = d.d_model;
+  const uint32_t ab = fmt::enc::after_backbone(d);
+  int hh, ww;
+  tr.pool = g.conv2d(tr.backbone, h, w, cb, g.conv(comp, ab + fmt::enc::kPoolConv), nk, 1, 1, 0, hh, ww);
+  std::vector<int8_t> rows(static_cast<size_t>(nk) * L);
+  for (int l = 0; l < L; ++l)
+    for (int k = 0; k < nk; ++k) rows[static_cast<size_t>(k) * L + l] = tr.pool[static_cast<size_t>(l) * nk + k];
+  tr.spatial_probs.resize(rows.size());
+  Graph::softmax(rows.data(), nk, L, g.sec(comp, ab + fmt::enc::kSpatialSoftmax, fmt::kTable), tr.spatial_probs.data());
+  // linspace(-1, 1, n)[i] in Q14 = div_round(2^15 i, n - 1) - 2^14.
+  auto grid = [](int i, int n) -> int64_t {
+    if (n <= 1) return 0;
+    return (int64_t{2} * 32768 * i + (n - 1)) / (int64_t{2} * (n - 1)) - 16384;
+  };
+  const Vec& ep = g.sec(comp, ab + fmt::enc::kSpatialSoftmax, fmt::kParams);
+  tr.spatial_coords.resize(static_cast<size_t>(2) * nk);
+  for (int k = 0; k < nk; ++k) {
+    int64_t ax = 0, ay = 0;
+    for (int l = 0; l < L; ++l) {
+      const int64_t p = tr.spatial_probs[static_cast<size_t>(k) * L + l];
+      ax += p * grid(l % w, w);
+      ay += p * grid(l / w, h);
+    }
+    require(ax == sat32(ax) && ay == sat32(ay), "int reference: spatial expectation outside int32");
+    tr.spatial_coords[2 * k] = sat8(int64_t{rq(static_cast<int32_t>(ax), ep[0], ep[1])} + ep[2]);
+    tr.spatial_coords[2 * k + 1] = sat8(int64_t{rq(static_cast<int32_t>(ay), ep[0], ep[1])} + ep[2]);
+  }
+  tr.features = g.linear(tr.spatial_coords, 1, 2 * nk, g.conv(comp, ab + fmt::enc::kGlobalLinear), E);
+}
 
 }  // namespace
 
@@ -334,6 +371,10 @@ FrameTrace IntReference::encode_frame(const uint8_t* rgb) const {
       }
     tr.backbone = x;
     const uint32_t ab = fmt::enc::after_backbone(d);
+    if (fmt::is_global_family(d.variant)) {
+      encode_global(g, d, comp, h, w, in, tr);
+      continue;
+    }
     int hh, ww;
     tr.tokens = g.conv2d(x, h, w, in, g.conv(comp, ab + fmt::enc::kInputProj), E, 1, 1, 0, hh, ww);
     const Vec& pv = g.sec(comp, ab + fmt::enc::kPos, fmt::kConst);
@@ -392,7 +433,8 @@ std::vector<int8_t> IntReference::condition(const FrameTrace* frames, const int3
   const fmt::Dims& d = m_.dims;
   const int C = d.cameras, K = d.keypoints, E = d.d_model, zw = d.z_width(), Ds = d.state_dim;
   const int step_w = d.cond_step_width();
-  const bool coord = d.variant == fmt::kVariantCoord;
+  const bool coord = d.variant == fmt::kVariantCoord, global = fmt::is_global_family(d.variant);
+  const int vec_w = d.cond_vectors() * zw;
   std::vector<int8_t> mg(static_cast<size_t>(d.cond_dim()));
   if (merged) merged->assign(static_cast<size_t>(d.obs_horizon) * C * K * zw, 0);
   const Vec& norm_mid = g.sec(fmt::kGlobal, fmt::glob::kNormalizer, fmt::kConst);
@@ -407,7 +449,13 @@ std::vector<int8_t> IntReference::condition(const FrameTrace* frames, const int3
     if (any)
       require(ov->mask.size() == static_cast<size_t>(C) * K && ov->unit_q16.size() == static_cast<size_t>(C) * K * 2,
               "int reference: override must be mask [C*K] and coordinates [C*K][2]");
-    for (int c = 0; c < C; ++c) {
+    for (int c = 0; c < C && global; ++c) {  // Mish(g); the prompt is in the image (markers)
+      const Vec& gt = g.sec(static_cast<uint32_t>(1 + c), fmt::enc::after_backbone(d) + fmt::enc::kGlobalMish, fmt::kTable);
+      for (int e = 0; e < E; ++e)
+        mg[static_cast<size_t>(o) * step_w + static_cast<size_t>(c) * E + e] =
+            static_cast<int8_t>(gt[fr.cameras[c].features[e] + 128]);
+    }
+    for (int c = 0; c < C && !global; ++c) {
       const uint32_t comp = static_cast<uint32_t>(1 + c), ab = fmt::enc::after_backbone(d);
       for (int k = 0; k < K; ++k) {
         const size_t ck = static_cast<size_t>(c) * K + k;
@@ -449,7 +497,7 @@ std::vector<int8_t> IntReference::condition(const FrameTrace* frames, const int3
       const int64_t s = state_q16[static_cast<size_t>(o) * Ds + i];
       const int32_t n = sat32(rounding_divide_by_pot64((s - norm_mid[i]) * norm_inv[i], 16));
       const int8_t q = sat8(sat32(int64_t{rq(n, stp[0], stp[1])} + stp[2]));
-      mg[static_cast<size_t>(o) * step_w + C * K * zw + i] = static_cast<int8_t>(stt[q + 128]);
+      mg[static_cast<size_t>(o) * step_w + C * vec_w + i] = static_cast<int8_t>(stt[q + 128]);
     }
   }
   return mg;

@@ -22,8 +22,12 @@ struct CameraTrace {
   std::vector<std::vector<int8_t>> encoder_layers;   // each [L][E]
   std::vector<int8_t> memory_pos;                    // [L][E]
   std::vector<std::vector<int8_t>> decoder_layers;   // each [K][E]
-  std::vector<int8_t> features;                      // [K][E]
-  std::vector<int32_t> keypoints_q16;                // [K][2] unit coordinates
+  std::vector<int8_t> features;                      // [K][E]; dp family: the global feature g [E]
+  std::vector<int32_t> keypoints_q16;                // [K][2] unit coordinates (empty: dp family)
+  // dp family only (model-format.md 3.6):
+  std::vector<int8_t> pool;                          // [L][Nk] pool conv output (softmax logits)
+  std::vector<int16_t> spatial_probs;                // [Nk][L] Q15
+  std::vector<int8_t> spatial_coords;                // [Nk][2] expected (x, y) per channel
 };
 
 struct FrameTrace {
@@ -46,6 +50,7 @@ class IntReference {
  public:
   explicit IntReference(const QuantizedModel& m);
 
+  // rgb: [C][H][W][3]; for mop-* the markers must already be drawn (IntPolicy draws them).
   FrameTrace encode_frame(const uint8_t* rgb) const;
   // Mish(global cond) int8 [Dg] from To frames (oldest first), state [To][Ds] Q16 and optional
   // overrides (To entries; nullptr = none). `merged` (optional) receives the int8 z of every

@@ -197,9 +197,9 @@ QuantizedModel parse_blob(const uint8_t* data, size_t size) {
   if (size < 16) fail(BlobErrorKind::kTruncated, "shorter than 16 bytes");
   if (le::read_u32(data + fmt::off::kMagic) != fmt::kMagic) fail(BlobErrorKind::kBadMagic, "bad magic (not a .dpga model)");
   const uint32_t version = le::read_u32(data + fmt::off::kVersion);
-  if (version != fmt::kVersion)
+  if (version < fmt::kMinVersion || version > fmt::kVersion)
     fail(BlobErrorKind::kBadVersion, "format version " + std::to_string(version) + ", this build reads " +
-                                         std::to_string(fmt::kVersion));
+                                         std::to_string(fmt::kMinVersion) + " to " + std::to_string(fmt::kVersion));
   const uint32_t total = le::read_u32(data + fmt::off::kBlobBytes);
   if (size < total) fail(BlobErrorKind::kTruncated, "truncated: " + std::to_string(size) + " of " + std::to_string(total) + " bytes");
   if (total < fmt::kHeaderBytes) fail(BlobErrorKind::kTruncated, "shorter than its header");
@@ -212,6 +212,8 @@ QuantizedModel parse_blob(const uint8_t* data, size_t size) {
   QuantizedModel m;
   m.dims = fmt::read_dims(data);
   if (!fmt::dims_valid(m.dims)) fail(BlobErrorKind::kMalformed, "invalid model dimensions");
+  if (version == 1 && fmt::is_global_family(m.dims.variant))
+    fail(BlobErrorKind::kMalformed, "a dp-family model in a version-1 blob");
   if (le::read_u32(data + fmt::off::kArenaBytes) != fmt::arena_bytes(m.dims))
     fail(BlobErrorKind::kMalformed, "arena size differs from the format's");
   m.allocate(m.dims);

@@ -9,6 +9,7 @@
 #include "nn/embedding.h"
 #include "nn/norm.h"
 #include "nn/rng.h"
+#include "policy/markers.h"
 #include "policy/pinv.h"
 #include "util/error.h"
 
@@ -338,6 +339,66 @@ struct Ctx {
 
 std::vector<float> vec(const nn::Parameter<float>& p) { return std::vector<float>(p.value.data.begin(), p.value.data.end()); }
 
+// Input (rgb - 128) / 128, stem, max pool and the residual blocks (model-format.md 3.1 steps 1-4),
+// shared by AttnEnc and GlobalEnc. Returns the feature map [h][w][in].
+FT float_backbone(const Ctx& X, nn::ResNetBackbone<float>& bb, const fmt::Dims& d, uint32_t comp, const uint8_t* img,
+                  int& h, int& w, int& in) {
+  const int H = d.image_height, W = d.image_width;
+  FT x{std::vector<float>(static_cast<size_t>(H) * W * 3), QP{1.0 / 128.0, 0}};
+  for (size_t i = 0; i < x.v.size(); ++i) x.v[i] = (float(img[i]) - 128.0f) / 128.0f;
+  nn::Tensor<float> fw, fb;
+  nn::fold_batchnorm(bb.stem, bb.stem_bn, fw, fb);
+  const int w0 = d.stage_widths[0];
+  FT stem = X.conv2d(x, H, W, 3, to_channels_last(fw.ptr(), w0, 3, 49), fb.data, w0, 7, 2, 3, true, comp, enc::kStem,
+                     h, w);
+  const int ph = (h - 1) / 2 + 1, pw = (w - 1) / 2 + 1;
+  FT cur{std::vector<float>(static_cast<size_t>(ph) * pw * w0), stem.q};
+  for (int oy = 0; oy < ph; ++oy)
+    for (int ox = 0; ox < pw; ++ox)
+      for (int ch = 0; ch < w0; ++ch) {
+        float mx = -1e30f;
+        for (int ky = 0; ky < 3; ++ky)
+          for (int kx = 0; kx < 3; ++kx) {
+            const int iy = oy * 2 - 1 + ky, ix = ox * 2 - 1 + kx;
+            if (iy < 0 || iy >= h || ix < 0 || ix >= w) continue;
+            mx = std::max(mx, stem.v[(static_cast<size_t>(iy) * w + ix) * w0 + ch]);
+          }
+        cur.v[(static_cast<size_t>(oy) * pw + ox) * w0 + ch] = mx;
+      }
+  h = ph;
+  w = pw;
+  in = w0;
+  for (int s = 0; s < d.stages; ++s)
+    for (int b = 0; b < d.blocks_per_stage; ++b) {
+      const int oc = d.stage_widths[s], stride = (s > 0 && b == 0) ? 2 : 1;
+      const int bi = s * d.blocks_per_stage + b;
+      nn::BasicBlock<float>& blk = bb.blocks[bi];
+      const uint32_t base = enc::block_base(static_cast<uint32_t>(bi));
+      int h1, w1, h2, w2;
+      fold_batchnorm(blk.conv1, blk.bn1, fw, fb);
+      FT a = X.conv2d(cur, h, w, in, to_channels_last(fw.ptr(), oc, in, 9), fb.data, oc, 3, stride, 1, true, comp,
+                      base + 0, h1, w1);
+      fold_batchnorm(blk.conv2, blk.bn2, fw, fb);
+      FT y = X.conv2d(a, h1, w1, oc, to_channels_last(fw.ptr(), oc, oc, 9), fb.data, oc, 3, 1, 1, false, comp,
+                      base + 1, h2, w2);
+      FT skip = cur;
+      if (blk.has_downsample()) {
+        int h3, w3;
+        fold_batchnorm(blk.down_conv, blk.down_bn, fw, fb);
+        skip = X.conv2d(cur, h, w, in, to_channels_last(fw.ptr(), oc, in, 1), fb.data, oc, 1, stride, 0, false,
+                        comp, base + 2, h3, w3);
+      }
+      cur = X.add(y, skip, true, comp, base + 3);
+      h = h2;
+      w = w2;
+      in = oc;
+    }
+  return cur;
+}
+
+// SpatialSoftmax's coordinate grid (host/nn/embedding.cpp).
+double lin(int i, int n) { return n > 1 ? -1.0 + 2.0 * i / (n - 1) : 0.0; }
+
 }  // namespace
 
 fmt::Dims dims_of(const policy::PolicyConfig& cfg, policy::Variant variant) {
@@ -348,6 +409,9 @@ fmt::Dims dims_of(const policy::PolicyConfig& cfg, policy::Variant variant) {
     case Variant::kCoord: d.variant = fmt::kVariantCoord; break;
     case Variant::kNoRouting: d.variant = fmt::kVariantNoRouting; break;
     case Variant::kNoAttnSup: d.variant = fmt::kVariantNoAttnSup; break;
+    case Variant::kDp: d.variant = fmt::kVariantDp; break;
+    case Variant::kMopBox: d.variant = fmt::kVariantMopBox; break;
+    case Variant::kMopPoint: d.variant = fmt::kVariantMopPoint; break;
     default: throw Error("quantize: variant '" + policy::variant_name(variant) + "' has no .dpga format yet");
   }
   d.cameras = cfg.num_cameras();
@@ -364,10 +428,14 @@ fmt::Dims dims_of(const policy::PolicyConfig& cfg, policy::Variant variant) {
   for (int i = 0; i < d.stages; ++i) d.stage_widths[i] = cfg.backbone.stage_widths[i];
   d.blocks_per_stage = cfg.backbone.blocks_per_stage;
   d.d_model = cfg.attention.d_model;
-  d.heads = cfg.attention.heads;
-  d.ffn_dim = cfg.attention.ffn_dim;
-  d.encoder_layers = cfg.attention.encoder_layers;
-  d.decoder_layers = cfg.attention.decoder_layers;
+  if (fmt::is_global_family(d.variant)) {  // GlobalEnc: no transformer
+    d.spatial_keypoints = policy::GlobalEnc<float>::kNumKp;
+  } else {
+    d.heads = cfg.attention.heads;
+    d.ffn_dim = cfg.attention.ffn_dim;
+    d.encoder_layers = cfg.attention.encoder_layers;
+    d.decoder_layers = cfg.attention.decoder_layers;
+  }
   d.unet_levels = static_cast<int32_t>(cfg.unet.down_dims.size());
   require(d.unet_levels <= fmt::kMaxUnetLevels, "quantize: too many U-Net levels");
   for (int i = 0; i < d.unet_levels; ++i) d.down_dims[i] = cfg.unet.down_dims[i];
@@ -384,73 +452,84 @@ fmt::Dims dims_of(const policy::PolicyConfig& cfg, policy::Variant variant) {
   return d;
 }
 
-FloatGraph::FloatGraph(policy::DpgaNet<float>& net, const policy::Normalizer& sn, const policy::Normalizer& an)
-    : net_(net), sn_(sn), an_(an), d_(dims_of(net.config(), net.variant())) {
+FloatGraph::FloatGraph(policy::PolicyNet<float>& net, const policy::Normalizer& sn, const policy::Normalizer& an)
+    : net_(net),
+      kp_net_(dynamic_cast<policy::DpgaNet<float>*>(&net)),
+      dp_net_(dynamic_cast<policy::DpNet<float>*>(&net)),
+      sn_(sn),
+      an_(an),
+      d_(dims_of(net.config(), net.variant())) {
+  require(kp_net_ || dp_net_, "quantize: the network is neither a DpgaNet nor a DpNet");
   require(static_cast<int>(sn.min.size()) == d_.state_dim && static_cast<int>(an.min.size()) == d_.action_dim,
           "quantize: normalizer sizes do not match the model");
+}
+
+policy::ConditionalUnet1D<float>& FloatGraph::unet_net() {
+  return kp_net_ ? kp_net_->diffusion_head().unet : dp_net_->diffusion_head().unet;
+}
+
+// GlobalEnc (model-format.md 3.6): backbone -> pool 1x1 conv -> spatial softmax -> linear -> g.
+FloatGraph::Encoding FloatGraph::encode_global(const uint8_t* rgb) {
+  const Ctx X{record, emit, ranges};
+  const fmt::Dims& d = d_;
+  const int H = d.image_height, W = d.image_width, E = d.d_model, nk = d.spatial_keypoints;
+  Encoding res;
+  for (int c = 0; c < d.cameras; ++c) {
+    const uint32_t comp = static_cast<uint32_t>(1 + c), ab = enc::after_backbone(d);
+    policy::GlobalEnc<float>& ge = dp_net_->encoders()[c];
+    int h = 0, w = 0, in = 0;
+    const FT fmap = float_backbone(X, ge.backbone, d, comp, rgb + static_cast<size_t>(c) * H * W * 3, h, w, in);
+    int hh, ww;
+    const FT logits = X.conv2d(fmap, h, w, in, to_channels_last(ge.keypoint_conv.weight.value.ptr(), nk, in, 1),
+                               vec(ge.keypoint_conv.bias), nk, 1, 1, 0, false, comp, ab + enc::kPoolConv, hh, ww);
+    const int L = h * w;
+    const double inv_t = 1.0 / ge.spatial_softmax.temperature.value[0];
+    std::vector<float> coords(static_cast<size_t>(2) * nk);
+    for (int k = 0; k < nk; ++k) {
+      double mx = -1e300;
+      for (int l = 0; l < L; ++l) mx = std::max(mx, logits.v[static_cast<size_t>(l) * nk + k] * inv_t);
+      double sum = 0, ex = 0, ey = 0;
+      for (int l = 0; l < L; ++l) {
+        const double a = std::exp(logits.v[static_cast<size_t>(l) * nk + k] * inv_t - mx);
+        sum += a;
+        ex += a * lin(l % w, w);
+        ey += a * lin(l / w, h);
+      }
+      coords[2 * k] = static_cast<float>(ex / sum);
+      coords[2 * k + 1] = static_cast<float>(ey / sum);
+    }
+    const FT cq = X.out(section_id(comp, ab + enc::kSpatialSoftmax, 0), std::move(coords));
+    if (emit) {
+      auto& T = X.S(comp, ab + enc::kSpatialSoftmax, fmt::kTable);
+      for (int dd = 0; dd < 256; ++dd) T[dd] = round_clamp(32768.0 * std::exp(-dd * logits.q.s * inv_t), 0, 32768);
+      auto& P = X.S(comp, ab + enc::kSpatialSoftmax, fmt::kParams);
+      P.assign(fmt::kExpectParams, 0);
+      Ctx::ms(1.0 / double(1 << 29) / cq.q.s, P[0], P[1]);  // Q15 probabilities x Q14 grid
+      P[2] = cq.q.zp;
+    }
+    const FT g = X.linear(cq, 1, 2 * nk, ge.linear, E, false, comp, ab + enc::kGlobalLinear);
+    if (emit)
+      Ctx::emit_table(&X.S(comp, ab + enc::kGlobalMish, fmt::kTable), g.q,
+                      X.qp(section_id(fmt::kGlobal, fmt::glob::kMishCond, 0)));
+    res.features.push_back(g.v);
+    res.keypoints.emplace_back();
+  }
+  return res;
 }
 
 std::vector<int> FloatGraph::timesteps() const { return std::vector<int>(d_.ddim_timesteps, d_.ddim_timesteps + d_.ddim_steps); }
 
 FloatGraph::Encoding FloatGraph::encode(const uint8_t* rgb) {
+  if (dp_net_) return encode_global(rgb);
   const Ctx X{record, emit, ranges};
   const fmt::Dims& d = d_;
   const int H = d.image_height, W = d.image_width, E = d.d_model, K = d.keypoints, L = d.tokens();
   Encoding res;
   for (int c = 0; c < d.cameras; ++c) {
     const uint32_t comp = static_cast<uint32_t>(1 + c);
-    policy::AttnEnc<float>& ae = net_.encoders()[c];
-    FT x{std::vector<float>(static_cast<size_t>(H) * W * 3), QP{1.0 / 128.0, 0}};
-    const uint8_t* img = rgb + static_cast<size_t>(c) * H * W * 3;
-    for (size_t i = 0; i < x.v.size(); ++i) x.v[i] = (float(img[i]) - 128.0f) / 128.0f;
-    nn::Tensor<float> fw, fb;
-    nn::fold_batchnorm(ae.backbone.stem, ae.backbone.stem_bn, fw, fb);
-    const int w0 = d.stage_widths[0];
-    int h = 0, w = 0;
-    FT stem = X.conv2d(x, H, W, 3, to_channels_last(fw.ptr(), w0, 3, 49), fb.data, w0, 7, 2, 3, true, comp, enc::kStem,
-                       h, w);
-    const int ph = (h - 1) / 2 + 1, pw = (w - 1) / 2 + 1;
-    FT cur{std::vector<float>(static_cast<size_t>(ph) * pw * w0), stem.q};
-    for (int oy = 0; oy < ph; ++oy)
-      for (int ox = 0; ox < pw; ++ox)
-        for (int ch = 0; ch < w0; ++ch) {
-          float mx = -1e30f;
-          for (int ky = 0; ky < 3; ++ky)
-            for (int kx = 0; kx < 3; ++kx) {
-              const int iy = oy * 2 - 1 + ky, ix = ox * 2 - 1 + kx;
-              if (iy < 0 || iy >= h || ix < 0 || ix >= w) continue;
-              mx = std::max(mx, stem.v[(static_cast<size_t>(iy) * w + ix) * w0 + ch]);
-            }
-          cur.v[(static_cast<size_t>(oy) * pw + ox) * w0 + ch] = mx;
-        }
-    h = ph;
-    w = pw;
-    int in = w0;
-    for (int s = 0; s < d.stages; ++s)
-      for (int b = 0; b < d.blocks_per_stage; ++b) {
-        const int oc = d.stage_widths[s], stride = (s > 0 && b == 0) ? 2 : 1;
-        const int bi = s * d.blocks_per_stage + b;
-        nn::BasicBlock<float>& blk = ae.backbone.blocks[bi];
-        const uint32_t base = enc::block_base(static_cast<uint32_t>(bi));
-        int h1, w1, h2, w2;
-        fold_batchnorm(blk.conv1, blk.bn1, fw, fb);
-        FT a = X.conv2d(cur, h, w, in, to_channels_last(fw.ptr(), oc, in, 9), fb.data, oc, 3, stride, 1, true, comp,
-                        base + 0, h1, w1);
-        fold_batchnorm(blk.conv2, blk.bn2, fw, fb);
-        FT y = X.conv2d(a, h1, w1, oc, to_channels_last(fw.ptr(), oc, oc, 9), fb.data, oc, 3, 1, 1, false, comp,
-                        base + 1, h2, w2);
-        FT skip = cur;
-        if (blk.has_downsample()) {
-          int h3, w3;
-          fold_batchnorm(blk.down_conv, blk.down_bn, fw, fb);
-          skip = X.conv2d(cur, h, w, in, to_channels_last(fw.ptr(), oc, in, 1), fb.data, oc, 1, stride, 0, false,
-                          comp, base + 2, h3, w3);
-        }
-        cur = X.add(y, skip, true, comp, base + 3);
-        h = h2;
-        w = w2;
-        in = oc;
-      }
+    policy::AttnEnc<float>& ae = kp_net_->encoders()[c];
+    int h = 0, w = 0, in = 0;
+    const FT cur = float_backbone(X, ae.backbone, d, comp, rgb + static_cast<size_t>(c) * H * W * 3, h, w, in);
     const uint32_t ab = enc::after_backbone(d);
     int hh, ww;
     FT mem = X.conv2d(cur, h, w, in, to_channels_last(ae.input_proj.weight.value.ptr(), E, in, 1),
@@ -548,13 +627,17 @@ std::vector<float> FloatGraph::mish_cond(const Encoding* frames, const double* s
   const Ctx X{record, emit, ranges};
   const fmt::Dims& d = d_;
   const int C = d.cameras, K = d.keypoints, E = d.d_model, zw = d.z_width(), Ds = d.state_dim, sw = d.cond_step_width();
-  const bool coord = d.variant == fmt::kVariantCoord;
+  const bool coord = d.variant == fmt::kVariantCoord, global = fmt::is_global_family(d.variant);
+  const int vec_w = d.cond_vectors() * zw;
   std::vector<float> mg(static_cast<size_t>(d.cond_dim()));
   for (int o = 0; o < d.obs_horizon; ++o) {
     const KeypointOverride* v = ov ? &ov[o] : nullptr;
     const bool any = v && !v->mask.empty();
-    for (int c = 0; c < C; ++c) {
-      policy::AttnEnc<float>& ae = net_.encoders()[c];
+    for (int c = 0; c < C && global; ++c)  // dp family: Mish(g) per camera; overrides are markers
+      for (int e = 0; e < E; ++e)
+        mg[static_cast<size_t>(o) * sw + static_cast<size_t>(c) * E + e] = static_cast<float>(mish(frames[o].features[c][e]));
+    for (int c = 0; c < C && !global; ++c) {
+      policy::AttnEnc<float>& ae = kp_net_->encoders()[c];
       const float* A = ae.head.weight.value.ptr();
       const float* hb = ae.head.bias.value.ptr();
       std::vector<double> Ad(A, A + 2 * E), Ap(static_cast<size_t>(E) * 2);
@@ -577,7 +660,7 @@ std::vector<float> FloatGraph::mish_cond(const Encoding* frames, const double* s
       }
     }
     for (int i = 0; i < Ds; ++i)
-      mg[static_cast<size_t>(o) * sw + C * K * zw + i] = static_cast<float>(mish(sn_.normalize(i, state[o * Ds + i])));
+      mg[static_cast<size_t>(o) * sw + C * vec_w + i] = static_cast<float>(mish(sn_.normalize(i, state[o * Ds + i])));
   }
   const uint32_t mkey = section_id(fmt::kGlobal, fmt::glob::kMishCond, 0);
   X.observe(mkey, mg);
@@ -615,7 +698,7 @@ std::vector<float> FloatGraph::mish_cond(const Encoding* frames, const double* s
 std::vector<float> FloatGraph::unet(const std::vector<float>& xin, int k, const std::vector<float>& mg) {
   const Ctx X{record, emit, ranges};
   const fmt::Dims& d = d_;
-  policy::ConditionalUnet1D<float>& U = net_.diffusion_head().unet;
+  policy::ConditionalUnet1D<float>& U = unet_net();
   const int Lv = d.unet_levels, ks = d.kernel_size, grp = d.groups, Dg = d.cond_dim(), dsed = d.step_embed_dim;
   using fmt::kUnet;
   // Mish(step feature) at timestep t_k, in double.
@@ -813,7 +896,23 @@ void Range::clip_to_percentile(double p) {
   hi = std::min(hi, at((100.0 + p) / 200.0));
 }
 
-QuantizedModel quantize_model(policy::DpgaNet<float>& net, const policy::Normalizer& sn, const policy::Normalizer& an,
+std::vector<uint8_t> frame_with_markers(const fmt::Dims& d, const PolicySample& s, int o) {
+  std::vector<uint8_t> f = s.frames[o];
+  if (!fmt::draws_markers(d.variant) || s.marker_px.empty()) return f;
+  const int W = d.image_width, H = d.image_height, K = d.keypoints;
+  require(static_cast<int>(s.marker_px.size()) == d.obs_horizon &&
+              s.marker_px[o].size() == static_cast<size_t>(d.cameras) * K * 2,
+          "quantize: marker positions must be [To][C*K*2]");
+  const policy::MarkerKind kind =
+      d.variant == fmt::kVariantMopBox ? policy::MarkerKind::kBox : policy::MarkerKind::kPoint;
+  for (int c = 0; c < d.cameras; ++c)
+    policy::draw_markers_hwc(f.data() + static_cast<size_t>(c) * W * H * 3, W, H,
+                             s.marker_px[o].data() + static_cast<size_t>(c) * K * 2, nullptr, K, kind,
+                             policy::default_marker_style(W));
+  return f;
+}
+
+QuantizedModel quantize_model(policy::PolicyNet<float>& net, const policy::Normalizer& sn, const policy::Normalizer& an,
                               const std::vector<PolicySample>& calib, const std::string& task, double range_percentile) {
   require(!calib.empty(), "quantize: no calibration samples");
   require(range_percentile > 50.0 && range_percentile <= 100.0, "quantize: --range-percentile must be in (50, 100]");
@@ -827,7 +926,7 @@ QuantizedModel quantize_model(policy::DpgaNet<float>& net, const policy::Normali
   for (const PolicySample& s : calib) {
     require(static_cast<int>(s.frames.size()) == d.obs_horizon, "quantize: sample has the wrong frame count");
     std::vector<FloatGraph::Encoding> enc;
-    for (const auto& f : s.frames) enc.push_back(g.encode(f.data()));
+    for (int o = 0; o < d.obs_horizon; ++o) enc.push_back(g.encode(frame_with_markers(d, s, o).data()));
     const std::vector<float> mg = g.mish_cond(enc.data(), s.state.data(), nullptr);
     g.sample(mg, seed++);
   }
@@ -849,11 +948,11 @@ QuantizedModel quantize_model(policy::DpgaNet<float>& net, const policy::Normali
   std::vector<FloatGraph::Encoding> enc;
   // mish_cond's quant is needed by the encoder's feature table: emit it first.
   {
-    FloatGraph::Encoding e0 = g.encode(s.frames[0].data());
+    FloatGraph::Encoding e0 = g.encode(frame_with_markers(d, s, 0).data());
     std::vector<FloatGraph::Encoding> tmp(d.obs_horizon, e0);
     g.mish_cond(tmp.data(), s.state.data(), nullptr);
   }
-  for (const auto& f : s.frames) enc.push_back(g.encode(f.data()));
+  for (int o = 0; o < d.obs_horizon; ++o) enc.push_back(g.encode(frame_with_markers(d, s, o).data()));
   const std::vector<float> mg = g.mish_cond(enc.data(), s.state.data(), nullptr);
   g.sample(mg, 1);
   return m;
@@ -864,7 +963,7 @@ nlohmann::json QuantReport::to_json() const {
           {"action_rms", action_rms}, {"action_max", action_max},     {"eps_rms_first_step", eps_rms_first}};
 }
 
-QuantReport compare_float_int(policy::DpgaNet<float>& net, const policy::Normalizer& sn, const policy::Normalizer& an,
+QuantReport compare_float_int(policy::PolicyNet<float>& net, const policy::Normalizer& sn, const policy::Normalizer& an,
                               const QuantizedModel& model, const std::vector<PolicySample>& samples, uint64_t seed) {
   net.set_training(false);
   FloatGraph g(net, sn, an);
@@ -877,11 +976,12 @@ QuantReport compare_float_int(policy::DpgaNet<float>& net, const policy::Normali
     const PolicySample& s = samples[si];
     std::vector<FloatGraph::Encoding> fe;
     std::vector<FrameTrace> ie;
-    for (const auto& f : s.frames) {
+    for (int o = 0; o < d.obs_horizon; ++o) {
+      const std::vector<uint8_t> f = frame_with_markers(d, s, o);
       fe.push_back(g.encode(f.data()));
       ie.push_back(ref.encode_frame(f.data()));
     }
-    for (int c = 0; c < d.cameras; ++c)
+    for (int c = 0; c < d.cameras && !fmt::is_global_family(d.variant); ++c)
       for (int k = 0; k < d.keypoints; ++k) {
         const auto& fk = fe.back().keypoints[c];
         const auto& ik = ie.back().cameras[c].keypoints_q16;

@@ -15,6 +15,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "policy/dp_model.h"
 #include "policy/dpga_model.h"
 #include "policy/training_data.h"
 #include "quant/int_reference.h"
@@ -26,6 +27,8 @@ namespace dpga::quant {
 struct PolicySample {
   std::vector<std::vector<uint8_t>> frames;  // [To] x [C*H*W*3]
   std::vector<double> state;                 // [To * Ds] raw (dataset units)
+  // mop-*: the prompt keypoints of each frame, [To][C*K*2] pixels (empty = no markers drawn).
+  std::vector<std::vector<double>> marker_px;
 };
 
 // A calibrated range: min / max, and with `reservoir_cap` > 0 a uniform reservoir sample of the
@@ -57,9 +60,11 @@ using RangeMap = std::map<uint32_t, Range>;
 // the integer parameters derived from `ranges` into the model.
 class FloatGraph {
  public:
-  FloatGraph(policy::DpgaNet<float>& net, const policy::Normalizer& state_norm, const policy::Normalizer& action_norm);
+  // net: a DpgaNet<float> (keypoint variants) or a DpNet<float> (dp family).
+  FloatGraph(policy::PolicyNet<float>& net, const policy::Normalizer& state_norm, const policy::Normalizer& action_norm);
 
-  // Per camera: features [K][E] and keypoints [K][2] (unit coordinates).
+  // Per camera: features [K][E] and keypoints [K][2] (unit coordinates); dp family: the global
+  // feature g [E] and no keypoints.
   struct Encoding {
     std::vector<std::vector<float>> features, keypoints;
   };
@@ -79,17 +84,21 @@ class FloatGraph {
 
  private:
   struct Impl;
-  policy::DpgaNet<float>& net_;
+  policy::ConditionalUnet1D<float>& unet_net();
+  Encoding encode_global(const uint8_t* rgb);
+  policy::PolicyNet<float>& net_;
+  policy::DpgaNet<float>* kp_net_;  // exactly one of the two is set
+  policy::DpNet<float>* dp_net_;
   policy::Normalizer sn_, an_;
   fmt::Dims d_;
 };
 
-// Dimensions of a DP-GA model (its config + variant); throws for variants without a format.
+// Dimensions of a policy model (its config + variant); throws for variants without a format (act).
 fmt::Dims dims_of(const policy::PolicyConfig& cfg, policy::Variant variant);
 
 // `range_percentile` < 100 clips every activation range to the central percentile of its
 // calibration values (100 = min / max).
-QuantizedModel quantize_model(policy::DpgaNet<float>& net, const policy::Normalizer& state_norm,
+QuantizedModel quantize_model(policy::PolicyNet<float>& net, const policy::Normalizer& state_norm,
                               const policy::Normalizer& action_norm, const std::vector<PolicySample>& calibration,
                               const std::string& task, double range_percentile = 100.0);
 
@@ -101,9 +110,13 @@ struct QuantReport {
   nlohmann::json to_json() const;
 };
 
-QuantReport compare_float_int(policy::DpgaNet<float>& net, const policy::Normalizer& state_norm,
+QuantReport compare_float_int(policy::PolicyNet<float>& net, const policy::Normalizer& state_norm,
                               const policy::Normalizer& action_norm, const QuantizedModel& model,
                               const std::vector<PolicySample>& samples, uint64_t seed);
+
+// mop-*: the sample's frame o for camera c with its markers drawn (host/policy/markers.h); the
+// plain frame for other variants or without marker positions.
+std::vector<uint8_t> frame_with_markers(const fmt::Dims& d, const PolicySample& s, int o);
 
 // Synthetic frames (smooth gradients + random rectangles) for models without a dataset.
 std::vector<PolicySample> synthetic_samples(const fmt::Dims& d, int count, uint64_t seed);

@@ -76,13 +76,15 @@ void attention(const Ctx& c, uint32_t a, const int8_t* q_in, int32_t lq, const i
 
 }  // namespace
 
-void encode_camera(const Model& m, int32_t camera, const uint8_t* rgb, int8_t* f, int32_t* p) {
+int8_t* backbone_camera(const Model& m, int32_t camera, const uint8_t* rgb, int32_t* out_h, int32_t* out_w,
+                        int32_t* out_c) {
   const fmt::Dims& d = m.dims;
   const ArenaPlan plan = plan_of(m);
   const Ctx c{m, plan, uint32_t(1 + camera)};
   int32_t h = d.image_height, w = d.image_width;
   // 1-3: input rgb - 128 (exact), staged where the backbone activations, tokens and scores
   // will live (contiguous and dead during the stem; init checks that it fits), stem, max pool.
+  // rgb may be that staging area itself (mop markers are drawn there): the conversion is in place.
   int8_t* stem = c.buf(plan.stem);
   int8_t* a = c.buf(plan.act[0]);
   int8_t* b = c.buf(plan.act[1]);
@@ -117,6 +119,18 @@ void encode_camera(const Model& m, int32_t camera, const uint8_t* rgb, int8_t* f
       w = nw;
       in = out;
     }
+  *out_h = h;
+  *out_w = w;
+  *out_c = in;
+  return a;
+}
+
+void encode_camera(const Model& m, int32_t camera, const uint8_t* rgb, int8_t* f, int32_t* p) {
+  const fmt::Dims& d = m.dims;
+  const ArenaPlan plan = plan_of(m);
+  const Ctx c{m, plan, uint32_t(1 + camera)};
+  int32_t h, w, in;
+  int8_t* a = backbone_camera(m, camera, rgb, &h, &w, &in);
   // 5: tokens.
   const uint32_t ab = fmt::enc::after_backbone(d);
   const int32_t L = h * w, E = d.d_model, F = d.ffn_dim, K = d.keypoints;

@@ -80,6 +80,12 @@ bool arena_plan(const fmt::Dims& d, ArenaPlan* p) {
   if (K > L) return false;                         // decoder scores fit the [L][L] buffers
   if (10 * K * E > fmt::round16((H / 2) * (W / 2) * uint32_t(d.stage_widths[0]))) return false;
   if (H * W * 3 > p->end - p->act[0]) return false;  // the staged int8 image
+  if (fmt::is_global_family(d.variant)) {  // global_encoder.cpp's buffers in the (unused) token region
+    const uint32_t nk = uint32_t(d.spatial_keypoints);
+    if (fmt::round16(nk * L) + fmt::round16(2 * nk * L) + fmt::round16(2 * nk) + fmt::round16(E) > 10 * L * E)
+      return false;
+    if (nk * L > largest) return false;  // the pool conv output [L][Nk] in a backbone buffer
+  }
   return true;
 }
 
@@ -179,6 +185,7 @@ bool params_ok(const Model& m, uint32_t id, uint32_t dtype, uint32_t count) {
       return zp8(v[0]) && mult_ok(v[1]) && shift_ok(v[2], 30) && zp8(v[3]) && mult_ok(v[4]) && shift_ok(v[5], 30) &&
              zp8(v[6]);
     case fmt::kHeadParams: return zp8(v[0]);  // head in_zp, override zp_f
+    case fmt::kExpectParams: return mult_ok(v[0]) && shift_ok(v[1], 30) && zp8(v[2]);  // dp spatial softmax
     default: return true;
   }
 }
@@ -205,13 +212,15 @@ Status model_init(Model* model, const uint8_t* blob, size_t size, uint8_t* arena
   const uint64_t table_end = uint64_t(fmt::kHeaderBytes) + fmt::kSectionEntryBytes * uint64_t(count < 0 ? 0 : count);
   if (uint64_t(blob_bytes) < table_end) return kErrBlobTruncated;
   if (le::read_u32(blob + fmt::off::kMagic) != fmt::kMagic) return kErrBlobBadMagic;
-  if (le::read_u32(blob + fmt::off::kVersion) != fmt::kVersion) return kErrBlobBadVersion;
+  const uint32_t version = le::read_u32(blob + fmt::off::kVersion);
+  if (version < fmt::kMinVersion || version > fmt::kVersion) return kErrBlobBadVersion;
   if (crc32(blob + fmt::kCrcStart, blob_bytes - fmt::kCrcStart) != le::read_u32(blob + fmt::off::kCrc))
     return kErrBlobCrcMismatch;
 
   if (le::read_i32(blob + fmt::off::kHeaderBytes) != int32_t(fmt::kHeaderBytes)) return kErrBlobMalformed;
   const fmt::Dims dims = fmt::read_dims(blob);
   if (!fmt::dims_valid(dims)) return kErrBlobMalformed;
+  if (version == 1 && fmt::is_global_family(dims.variant)) return kErrBlobMalformed;  // the dp family is v2
   int32_t listed = 0;
   fmt::for_each_section(dims, [&listed](uint32_t, uint32_t, uint32_t) { ++listed; });
   if (count != listed) return kErrBlobMalformed;

@@ -48,6 +48,13 @@ bool arena_plan(const fmt::Dims& d, ArenaPlan* plan);
 // Stages of the policy step (encoder.cpp, unet1d.cpp).
 // Encodes one camera's frame: f [K][E] int8 and p [K][2] unit Q16 (the arena's encoder regions).
 void encode_camera(const Model& m, int32_t camera, const uint8_t* rgb, int8_t* f, int32_t* p);
+// The backbone alone (stem, max pool, residual blocks) on rgb - 128 staged in the arena (rgb may
+// be the staging area itself): returns the feature map [h][w][c] (in the arena) and its size.
+int8_t* backbone_camera(const Model& m, int32_t camera, const uint8_t* rgb, int32_t* h, int32_t* w, int32_t* c);
+// dp family (global_encoder.cpp): the global feature g [E] int8 of one camera; mop-* first draw
+// the markers at marker_px (Q16 pixels, where marker_on[k] != 0) on a copy of the frame.
+void encode_camera_global(const Model& m, int32_t camera, const uint8_t* rgb, const TrackPoint* marker_px,
+                          const int32_t* marker_on, int8_t* g);
 // Per policy step: FiLM accumulators G of every residual block from mg (the arena's cond).
 void film_accumulate(const Model& m);
 // The whole sampler: initial noise from seed, ddim_steps U-Net evaluations and DDIM updates;

@@ -39,7 +39,16 @@ void build_segment(const Model& m, const Policy& pol, const int32_t* state) {
   const int32_t E = d.d_model, K = d.keypoints, zw = d.z_width(), seg = d.cond_step_width();
   int8_t* mg = detail::arena_i8(m, plan.cond) + (d.obs_horizon - 1) * seg;
   uint8_t* slots = m.arena + plan.features + uint32_t((d.obs_horizon - 1) * d.cameras * K) * uint32_t(E + 8);
-  for (int32_t c = 0; c < d.cameras; ++c) {
+  const int32_t vectors = d.cond_vectors();
+  if (fmt::is_global_family(d.variant)) {  // one global feature per camera, in slot (c, 0)
+    for (int32_t c = 0; c < d.cameras; ++c) {
+      const int8_t* g = reinterpret_cast<const int8_t*>(slots + uint32_t(c * K) * uint32_t(E + 8));
+      kernels::lut_s8(g, E, detail::sec_i8(m, uint32_t(1 + c), fmt::enc::after_backbone(d) + fmt::enc::kGlobalMish,
+                                           fmt::kTable),
+                      mg + c * E);
+    }
+  }
+  for (int32_t c = 0; c < d.cameras && !fmt::is_global_family(d.variant); ++c) {
     const uint32_t comp = uint32_t(1 + c), ab = fmt::enc::after_backbone(d);
     for (int32_t k = 0; k < K; ++k) {
       uint8_t* slot = slots + uint32_t(c * K + k) * uint32_t(E + 8);
@@ -80,7 +89,7 @@ void build_segment(const Model& m, const Policy& pol, const int32_t* state) {
     int8_t q;
     kernels::normalize_q16(state + i, mid + i, inv + i, 1, &n);
     kernels::convert_q16_s8(&n, 1, sp[0], sp[1], sp[2], &q);
-    kernels::lut_s8(&q, 1, st, mg + d.cameras * K * zw + i);
+    kernels::lut_s8(&q, 1, st, mg + d.cameras * vectors * zw + i);
   }
 }
 
@@ -117,6 +126,7 @@ Status policy_reset(Policy* policy, const KeypointOverride* overrides, int32_t c
   if (policy->magic != detail::kPolicyMagic || !model_ready(policy->model)) return kErrNotInitialized;
   if (count < 0 || (count > 0 && overrides == nullptr)) return kErrInvalidArgument;
   const fmt::Dims& d = policy->model->dims;
+  if (d.variant == fmt::kVariantDp && count > 0) return kErrInvalidArgument;  // dp has no prompt
   for (int32_t i = 0; i < count; ++i)
     if (overrides[i].camera < 0 || overrides[i].camera >= d.cameras || overrides[i].keypoint < 0 ||
         overrides[i].keypoint >= d.keypoints)
@@ -200,6 +210,12 @@ void encode_frame(Policy* policy, const PolicyInput& input, PolicyOutput* output
   }
   uint8_t* newest = slots + uint32_t(d.obs_horizon - 1) * frame_bytes;
   for (int32_t c = 0; c < d.cameras; ++c) {
+    if (fmt::is_global_family(d.variant)) {
+      int8_t* g = reinterpret_cast<int8_t*>(newest + uint32_t(c * K) * slot_bytes);
+      detail::encode_camera_global(m, c, input.rgb[c], policy->override_px[c], policy->overridden[c], g);
+      if (output != nullptr && output->features) memcpy(output->features + c * E, g, size_t(E));
+      continue;
+    }
     int8_t f[fmt::kMaxKeypoints * 512];
     int32_t p[fmt::kMaxKeypoints * 2];
     detail::encode_camera(m, c, input.rgb[c], f, p);

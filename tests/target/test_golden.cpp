@@ -256,12 +256,14 @@ void run() {
       call_name(name, e, int32_t(j), "lost_count");
       compare(name, g_out.lost, uint32_t(CK));
       if (call == 0) continue;
-      call_name(name, e, int32_t(j), "keypoints_unit_q16");
-      compare(name, g_out.kp_unit, uint32_t(2 * CK));
-      call_name(name, e, int32_t(j), "keypoints_px_q16");
-      compare(name, g_out.kp_px, uint32_t(2 * CK));
-      call_name(name, e, int32_t(j), "features");
-      compare(name, g_out.features, uint32_t(CK * d.d_model));
+      if (!fmt::is_global_family(d.variant)) {  // the dp family predicts no keypoints
+        call_name(name, e, int32_t(j), "keypoints_unit_q16");
+        compare(name, g_out.kp_unit, uint32_t(2 * CK));
+        call_name(name, e, int32_t(j), "keypoints_px_q16");
+        compare(name, g_out.kp_px, uint32_t(2 * CK));
+      }
+      call_name(name, e, int32_t(j), "features");  // dp family: g [C][E]
+      compare(name, g_out.features, uint32_t(d.cameras * d.cond_vectors() * d.d_model));
       if (call != 2) continue;
       ++steps;
       for (int32_t k = 0; k < d.ddim_steps; ++k) {

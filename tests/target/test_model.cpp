@@ -97,7 +97,13 @@ void test_loader_statuses() {
     return model_init(&m, g_copy, blob_size, g_arena, arena);
   };
   DPGA_CHECK_EQ(edited(fmt::off::kMagic, 0x41475045u, false), kErrBlobBadMagic);
-  DPGA_CHECK_EQ(edited(fmt::off::kVersion, 2, false), kErrBlobBadVersion);
+  DPGA_CHECK_EQ(edited(fmt::off::kVersion, fmt::kVersion + 1, false), kErrBlobBadVersion);
+  DPGA_CHECK_EQ(edited(fmt::off::kVersion, 0, false), kErrBlobBadVersion);
+  // Version 1 (keypoint variants only) still loads; a dp-family variant or a spatial-softmax
+  // size in a keypoint model is malformed.
+  DPGA_CHECK_EQ(edited(fmt::off::kVersion, 1, true), kOk);
+  DPGA_CHECK_EQ(edited(fmt::off::kVariant, fmt::kVariantDp, true), kErrBlobMalformed);
+  DPGA_CHECK_EQ(edited(fmt::off::kSpatialKeypoints, 32, true), kErrBlobMalformed);
   DPGA_CHECK_EQ(edited(blob_size - 4, le::read_u32(g_blob + blob_size - 4) ^ 1u, false), kErrBlobCrcMismatch);
   DPGA_CHECK_EQ(edited(fmt::off::kHeaderBytes, 1025, true), kErrBlobMalformed);
   DPGA_CHECK_EQ(edited(fmt::off::kArenaBytes, arena - 16, true), kErrBlobMalformed);

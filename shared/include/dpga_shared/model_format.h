@@ -17,7 +17,8 @@ namespace dpga {
 namespace fmt {
 
 constexpr uint32_t kMagic = 0x41475044u;  // "DPGA" little-endian
-constexpr uint32_t kVersion = 1;
+constexpr uint32_t kVersion = 2;         // 2 adds the dp family (variants 4-6, spatial_keypoints)
+constexpr uint32_t kMinVersion = 1;      // version-1 blobs (keypoint variants only) still load
 constexpr uint32_t kHeaderBytes = 1024;   // fixed header, section table follows at this offset
 constexpr uint32_t kAlign = 16;           // every section offset is a multiple of 16
 constexpr uint32_t kCrcStart = 16;        // CRC-32 covers bytes [16, blob_bytes)
@@ -32,8 +33,16 @@ constexpr int32_t kMaxDdimSteps = 16;
 constexpr int32_t kMaxAttnLayers = 8;
 constexpr int32_t kNameBytes = 16;        // NUL-padded names
 constexpr int32_t kTaskNameBytes = 32;
+constexpr int32_t kMaxSpatialKeypoints = 64;  // dp family: spatial-softmax channels
 
-enum Variant : int32_t { kVariantDefault = 0, kVariantCoord = 1, kVariantNoRouting = 2, kVariantNoAttnSup = 3 };
+enum Variant : int32_t {
+  kVariantDefault = 0, kVariantCoord = 1, kVariantNoRouting = 2, kVariantNoAttnSup = 3,
+  // The dp family (format version 2): GlobalEnc per camera, no keypoint head; mop-* draw markers
+  // at the prompt keypoints on the image before the encoder.
+  kVariantDp = 4, kVariantMopBox = 5, kVariantMopPoint = 6,
+};
+constexpr bool is_global_family(int32_t variant) { return variant >= kVariantDp && variant <= kVariantMopPoint; }
+constexpr bool draws_markers(int32_t variant) { return variant == kVariantMopBox || variant == kVariantMopPoint; }
 
 // Element types of sections.
 enum DType : uint32_t { kI8 = 1, kU8 = 2, kI16 = 3, kU16 = 4, kI32 = 5, kI64 = 6 };
@@ -52,6 +61,7 @@ constexpr uint32_t kDModel = 92, kHeads = 96, kFfnDim = 100, kEncoderLayers = 10
 constexpr uint32_t kUnetLevels = 112, kDownDims = 116 /* [4] */, kKernelSize = 132, kGroups = 136;
 constexpr uint32_t kStepEmbedDim = 140, kDdimSteps = 144, kTrainSteps = 148, kDdimTimesteps = 152 /* [16] */;
 constexpr uint32_t kSeedStream = 216;   // Philox stream of the initial DDIM noise (see spec)
+constexpr uint32_t kSpatialKeypoints = 220;  // dp family: spatial-softmax channels (0 otherwise; v2)
 constexpr uint32_t kTaskName = 256;     // char[32]
 constexpr uint32_t kCameraNames = 288;  // char[4][16]
 constexpr uint32_t kIntrinsics = 352;   // int32[4][4]: fx, fy, cx, cy in Q16 pixels
@@ -70,12 +80,15 @@ struct Dims {
   int32_t d_model, heads, ffn_dim, encoder_layers, decoder_layers;
   int32_t unet_levels, down_dims[kMaxUnetLevels], kernel_size, groups, step_embed_dim;
   int32_t ddim_steps, train_steps, ddim_timesteps[kMaxDdimSteps];
+  int32_t spatial_keypoints;  // dp family only (0 for the keypoint variants)
   // derived
   int32_t feature_rows() const { return image_height / (4 << (stages - 1)); }
   int32_t feature_cols() const { return image_width / (4 << (stages - 1)); }
   int32_t tokens() const { return feature_rows() * feature_cols(); }
   int32_t z_width() const { return variant == kVariantCoord ? 2 : d_model; }
-  int32_t cond_step_width() const { return cameras * keypoints * z_width() + state_dim; }
+  // Conditioning vectors per camera: one per keypoint, or one global feature (dp family).
+  int32_t cond_vectors() const { return is_global_family(variant) ? 1 : keypoints; }
+  int32_t cond_step_width() const { return cameras * cond_vectors() * z_width() + state_dim; }
   int32_t cond_dim() const { return obs_horizon * cond_step_width(); }  // Dg (global cond)
   int32_t res_blocks() const { return 2 * unet_levels + 2 + 2 * (unet_levels - 1); }
 };
@@ -95,6 +108,7 @@ inline Dims read_dims(const uint8_t* h) {
   d.kernel_size = g(off::kKernelSize); d.groups = g(off::kGroups); d.step_embed_dim = g(off::kStepEmbedDim);
   d.ddim_steps = g(off::kDdimSteps); d.train_steps = g(off::kTrainSteps);
   for (int i = 0; i < kMaxDdimSteps; ++i) d.ddim_timesteps[i] = g(off::kDdimTimesteps + 4 * i);
+  d.spatial_keypoints = g(off::kSpatialKeypoints);
   return d;
 }
 
@@ -112,11 +126,13 @@ inline void write_dims(const Dims& d, uint8_t* h) {
   s(off::kKernelSize, d.kernel_size); s(off::kGroups, d.groups); s(off::kStepEmbedDim, d.step_embed_dim);
   s(off::kDdimSteps, d.ddim_steps); s(off::kTrainSteps, d.train_steps);
   for (int i = 0; i < kMaxDdimSteps; ++i) s(off::kDdimTimesteps + 4 * i, d.ddim_timesteps[i]);
+  s(off::kSpatialKeypoints, d.spatial_keypoints);
 }
 
 // Structural validity of the dimensions (the loader's check before anything else); true = ok.
 inline bool dims_valid(const Dims& d) {
-  if (d.variant < 0 || d.variant > 3) return false;
+  if (d.variant < 0 || d.variant > kVariantMopPoint) return false;
+  const bool global = is_global_family(d.variant);
   if (d.cameras < 1 || d.cameras > kMaxCameras || d.keypoints < 1 || d.keypoints > kMaxKeypoints) return false;
   if (d.stages < 1 || d.stages > kMaxStages || d.blocks_per_stage < 1 || d.blocks_per_stage > kMaxBlocksPerStage)
     return false;
@@ -125,11 +141,17 @@ inline bool dims_valid(const Dims& d) {
   if (d.image_width % stride || d.image_height % stride) return false;
   for (int i = 0; i < d.stages; ++i)
     if (d.stage_widths[i] < 1 || d.stage_widths[i] > 512) return false;
-  if (d.d_model < 2 || d.d_model > 512 || d.heads < 1 || d.d_model % d.heads || d.ffn_dim < 1 || d.ffn_dim > 2048)
-    return false;
-  if (d.encoder_layers < 0 || d.encoder_layers > kMaxAttnLayers || d.decoder_layers < 1 ||
-      d.decoder_layers > kMaxAttnLayers)
-    return false;
+  if (d.d_model < 2 || d.d_model > 512) return false;
+  if (global) {  // no transformer: its sizes are 0; the spatial softmax has 1..64 channels
+    if (d.heads != 0 || d.ffn_dim != 0 || d.encoder_layers != 0 || d.decoder_layers != 0) return false;
+    if (d.spatial_keypoints < 1 || d.spatial_keypoints > kMaxSpatialKeypoints) return false;
+  } else {
+    if (d.heads < 1 || d.d_model % d.heads || d.ffn_dim < 1 || d.ffn_dim > 2048) return false;
+    if (d.encoder_layers < 0 || d.encoder_layers > kMaxAttnLayers || d.decoder_layers < 1 ||
+        d.decoder_layers > kMaxAttnLayers)
+      return false;
+    if (d.spatial_keypoints != 0) return false;
+  }
   if (d.obs_horizon < 1 || d.obs_horizon > 4 || d.state_dim < 1 || d.state_dim > 32 || d.action_dim < 1 ||
       d.action_dim > 32)
     return false;
@@ -177,9 +199,12 @@ constexpr uint32_t kStem = 1;
 constexpr uint32_t block_base(uint32_t b) { return 2 + 4 * b; }  // + 0 conv1, 1 conv2, 2 downsample, 3 add
 constexpr uint32_t kBlockConv1 = 0, kBlockConv2 = 1, kBlockDown = 2, kBlockAdd = 3;
 inline uint32_t after_backbone(const Dims& d) { return block_base(uint32_t(d.stages * d.blocks_per_stage)); }
-// after_backbone + ...
+// after_backbone + ... (dp family: the GlobalEnc layers below instead)
 constexpr uint32_t kInputProj = 0, kPos = 1, kMemoryPos = 2, kQueryPos = 3, kDecoderNorm = 4, kHead = 5,
                    kOverride = 6, kFeatureMish = 7;
+// dp family, after_backbone + ...: pool 1x1 conv (Cb -> Nk), spatial softmax (exp table + expectation
+// record {mult, shift, out_zp}), linear (2 Nk -> E) = the global feature g, Mish table g -> cond.
+constexpr uint32_t kPoolConv = 0, kSpatialSoftmax = 1, kGlobalLinear = 2, kGlobalMish = 3;
 inline uint32_t encoder_layer_base(const Dims& d, uint32_t l) { return after_backbone(d) + 8 + 16 * l; }
 inline uint32_t decoder_layer_base(const Dims& d, uint32_t l) {
   return after_backbone(d) + 8 + 16 * uint32_t(d.encoder_layers) + 32 * l;
@@ -243,6 +268,7 @@ constexpr uint32_t kConcatParams = 8;   // zp_a, m_a, s_a, zp_b, m_b, s_b, zp_ou
 constexpr uint32_t kHeadParams = 1;     // in_zp
 constexpr uint32_t kOverrideParams = 1; // out_zp (= the features' zero point)
 constexpr uint32_t kConvertParams = 3;  // mult, shift, out_zp
+constexpr uint32_t kExpectParams = 3;   // spatial-softmax expectation: mult, shift, out_zp
 
 // Calls f(id, dtype, count) for every section of a model with dimensions d, in ascending id
 // order. A blob holds exactly these sections (no more, no fewer), each with exactly `count`
@@ -292,6 +318,15 @@ void for_each_section(const Dims& d, Fn&& f) {
         in = out;
       }
     const uint32_t ab = enc::after_backbone(d);
+    if (is_global_family(d.variant)) {
+      const int32_t nk = d.spatial_keypoints;
+      conv(comp, ab + enc::kPoolConv, nk, nk * in, false);
+      f(section_id(comp, ab + enc::kSpatialSoftmax, kParams), kI32, kExpectParams);
+      f(section_id(comp, ab + enc::kSpatialSoftmax, kTable), kU16, 256u);
+      conv(comp, ab + enc::kGlobalLinear, E, E * 2 * nk, false);
+      lut8(comp, ab + enc::kGlobalMish);
+      continue;
+    }
     conv(comp, ab + enc::kInputProj, E, E * in, false);
     f(section_id(comp, ab + enc::kPos, kConst), kI8, uint32_t(L * E));
     add(comp, ab + enc::kMemoryPos);

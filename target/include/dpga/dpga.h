@@ -195,6 +195,9 @@ Status policy_init(Policy* policy, const Model* model, void* buffer, size_t size
 // frame passed to policy_track / policy_observe / policy_step from then on; static ones stay
 // where they were clicked. A lost track keeps the keypoint at its last tracked position (the
 // override holds), reports the TrackStatus and is tracked on from there on the next frame.
+// dp family: a `dp` model takes no overrides (count > 0 -> kErrInvalidArgument); for mop-box /
+// mop-point the overrides are the prompt keypoints, drawn as markers (draw_markers_u8) on a copy
+// of every frame the encoder sees, at their tracked positions.
 Status policy_reset(Policy* policy, const KeypointOverride* overrides, int32_t count);
 struct PolicyInput {
   const uint8_t* const* rgb;  // per camera, width x height interleaved RGB, tightly packed
@@ -205,9 +208,10 @@ struct PolicyInput {
 struct PolicyOutput {
   int32_t* actions;         // [action_horizon][action_dim] Q16 dataset units (policy_step only)
   int16_t* sample;          // [action_horizon][action_dim] the final normalised sample, Q12
-  int32_t* keypoints_unit;  // [cameras][keypoints][2] predicted, unit coordinates Q16
-  int32_t* keypoints_px;    // [cameras][keypoints][2] predicted, pixels Q16
-  int8_t* features;         // [cameras][keypoints][d_model] predicted features f (int8)
+  int32_t* keypoints_unit;  // [cameras][keypoints][2] predicted, unit coordinates Q16 (not written: dp family)
+  int32_t* keypoints_px;    // [cameras][keypoints][2] predicted, pixels Q16 (not written: dp family)
+  int8_t* features;         // [cameras][keypoints][d_model] predicted features f (int8);
+                            // dp family: [cameras][d_model], the global feature g
   TrackPoint* tracked_px;   // [cameras][keypoints] override positions in use (0 where none)
   uint8_t* track_status;    // [cameras][keypoints] TrackStatus of overridden dynamic keypoints
   int16_t* eps_trace;       // [ddim_steps][action_horizon][action_dim] U-Net eps per DDIM step
@@ -227,6 +231,21 @@ Status policy_step(Policy* policy, const PolicyInput& input, PolicyOutput* outpu
 // Unit <-> pixel conversions of model-format.md section 3.2 (size = image width or height).
 int32_t pixel_to_unit_q16(int32_t px_q16, int32_t size);
 int32_t unit_to_pixel_q16(int32_t unit_q16, int32_t size);
+
+// MOP markers (mop-box / mop-point; docs/model-format.md 3.6), the pixels host/policy/markers.cpp
+// draws on a uint8 HWC image: a square outline of half side box_half (thickness px, drawn inwards)
+// around the rounded position, or the pixels whose centre is within dot_radius of it. Colour by
+// keypoint index k: red, orange, blue, magenta, cyan, yellow, white, purple (k mod 8).
+enum MarkerKind : int32_t { kMarkerBox = 0, kMarkerPoint = 1 };
+struct MarkerStyle {
+  int32_t box_half, thickness, dot_radius;
+};
+// The style for an image `width` pixels wide (128 -> box half 6, thickness 1, dot radius 3).
+MarkerStyle marker_default_style(int32_t width);
+// Draws marker k at px[k] (Q16 pixels) for every k < count with on[k] != 0 (on may be null = all),
+// in order (later markers cover earlier ones), clipped to the image.
+Status draw_markers_u8(uint8_t* rgb, int32_t width, int32_t height, const TrackPoint* px, const int32_t* on,
+                       int32_t count, MarkerKind kind, const MarkerStyle& style);
 
 
 // ---------------------------------------------------------------------------------------------

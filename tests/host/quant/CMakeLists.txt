@@ -9,3 +9,8 @@ if(TARGET quant_test_int_tracker)
   target_link_libraries(quant_test_int_tracker PRIVATE ${_int_tracker_deps})
   set_tests_properties(quant_test_int_tracker PROPERTIES TIMEOUT 300)
 endif()
+# The dp-family test drives the target library (markers, loader, the whole policy) in-process.
+if(TARGET quant_test_dp_format)
+  target_link_libraries(quant_test_dp_format PRIVATE dpga_target)
+  set_tests_properties(quant_test_dp_format PROPERTIES TIMEOUT 300)
+endif()

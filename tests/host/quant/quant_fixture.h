@@ -3,6 +3,7 @@
 #include <memory>
 
 #include "policy/config.h"
+#include "policy/dp_model.h"
 #include "policy/dpga_model.h"
 #include "policy/training_data.h"
 
@@ -41,6 +42,16 @@ struct TinyModel {
   policy::DpgaNet<float> net;
   policy::Normalizer sn = limits(cfg.state_dim, -2.0, 2.0), an = limits(cfg.action_dim, -3.0, 3.0);
   explicit TinyModel(policy::Variant v = policy::Variant::kDefault, uint64_t seed = 7) : net(cfg, v, seed) {
+    net.set_training(false);
+  }
+};
+
+// The dp family (dp, mop-box, mop-point) on the same tiny config.
+struct TinyDpModel {
+  policy::PolicyConfig cfg = tiny_config();
+  policy::DpNet<float> net;
+  policy::Normalizer sn = limits(cfg.state_dim, -2.0, 2.0), an = limits(cfg.action_dim, -3.0, 3.0);
+  explicit TinyDpModel(policy::Variant v = policy::Variant::kDp, uint64_t seed = 7) : net(cfg, v, seed) {
     net.set_training(false);
   }
 };

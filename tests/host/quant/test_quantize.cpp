@@ -135,9 +135,16 @@ TEST(Quantize, OverrideMovesTheConditioningTowardsTheClick) {
   for (int e = 0; e < E; ++e) EXPECT_EQ(merged[E + e], plain[E + e]);
 }
 
-TEST(Quantize, RejectsVariantsWithoutFormat) {
+TEST(Quantize, DpFamilyHasFormatVersion2Dimensions) {
   TinyModel t;
-  EXPECT_THROW(dims_of(t.cfg, policy::Variant::kDp), Error);
+  for (policy::Variant v : {policy::Variant::kDp, policy::Variant::kMopBox, policy::Variant::kMopPoint}) {
+    const fmt::Dims d = dims_of(t.cfg, v);
+    EXPECT_TRUE(fmt::is_global_family(d.variant));
+    EXPECT_EQ(d.spatial_keypoints, 32);
+    EXPECT_EQ(d.encoder_layers + d.decoder_layers + d.heads + d.ffn_dim, 0);
+    EXPECT_EQ(d.cond_dim(), d.obs_horizon * (d.cameras * d.d_model + d.state_dim));
+  }
+  EXPECT_EQ(dims_of(t.cfg, policy::Variant::kDefault).spatial_keypoints, 0);
 }
 
 }  // namespace
