@@ -250,3 +250,33 @@ TEST_F(EvalCli, TargetLibraryInTheLoopReproducible) {
   }
   expect_one_error_line(run("eval --policy " + dir_ + "/bad.dpga --task ring --rollouts 1 --quiet"), "bad.dpga");
 }
+
+// The dp family through the target library: a tiny dp and mop-point run quantized to .dpga
+// (format version 2) and evaluated in the loop; dp takes no correction, mop-point's oracle
+// correction is the prompt the target tracks and draws as markers. Reproducible like DP-GA.
+TEST_F(EvalCli, DpAndMopPointThroughTheTargetLibrary) {
+  for (const std::string v : {"dp", "mop-point"}) {
+    const std::string run_dir = dir_ + "/run_" + v, blob = dir_ + "/" + v + ".dpga";
+    Cli t = run("train --config " + dir_ + "/tiny.json --variant " + v + " --data " + dir_ + "/ring.h5 --out " + run_dir +
+                " --steps 2 --quiet --threads 1");
+    ASSERT_EQ(t.status, 0) << t.err;
+    Cli q = run("quantize --ckpt " + run_dir + "/final.ckpt --data " + dir_ + "/ring.h5 --out " + blob +
+                " --calib 4 --heldout 2");
+    ASSERT_EQ(q.status, 0) << q.err;
+    const std::string correct = v == "dp" ? "" : "--correct oracle ";
+    const std::string cmd = "eval --policy " + blob + " --task ring --conditions app-ood --rollouts 1 --seed 2 " +
+                            correct + "--quiet --threads 1 --out ";
+    Cli a = run(cmd + dir_ + "/" + v + "_a");
+    ASSERT_EQ(a.status, 0) << a.err;
+    Cli b = run(cmd + dir_ + "/" + v + "_b");
+    ASSERT_EQ(b.status, 0) << b.err;
+    const std::string ta = test::read_text(dir_ + "/" + v + "_a/table.md");
+    EXPECT_NE(ta.find("| " + v + " | target |"), std::string::npos) << ta;
+    EXPECT_EQ(ta, test::read_text(dir_ + "/" + v + "_b/table.md"));
+    EXPECT_EQ(without_wall_column(test::read_text(dir_ + "/" + v + "_a/rollouts.csv")),
+              without_wall_column(test::read_text(dir_ + "/" + v + "_b/rollouts.csv")));
+    if (v == "dp")
+      expect_one_error_line(run("eval --policy " + blob + " --task ring --rollouts 1 --correct oracle --quiet"),
+                            "takes no keypoints");
+  }
+}
