@@ -162,9 +162,14 @@ void run() {
     std::printf("%s\n", j.dump(2).c_str());
   } else {
     std::printf("wrote %s (%zu bytes, arena %u bytes)\n", args.out.c_str(), blob.size(), fmt::arena_bytes(dims));
-    std::printf("float vs integer on %d held-out samples: keypoints %.3f px mean (max %.3f; goal <= 1.0), "
-                "DDIM actions RMS %.4f normalized (max %.4f; goal <= 0.03), first-step eps RMS %.4f\n",
-                r.samples, r.kp_mean_px, r.kp_max_px, r.action_rms, r.action_max, r.eps_rms_first);
+    if (fmt::is_global_family(dims.variant))  // no keypoints to compare
+      std::printf("float vs integer on %d held-out samples: keypoints n/a (%s), DDIM actions RMS %.4f normalized "
+                  "(max %.4f; goal <= 0.03), first-step eps RMS %.4f\n",
+                  r.samples, policy::variant_name(net->variant()).c_str(), r.action_rms, r.action_max, r.eps_rms_first);
+    else
+      std::printf("float vs integer on %d held-out samples: keypoints %.3f px mean (max %.3f; goal <= 1.0), "
+                  "DDIM actions RMS %.4f normalized (max %.4f; goal <= 0.03), first-step eps RMS %.4f\n",
+                  r.samples, r.kp_mean_px, r.kp_max_px, r.action_rms, r.action_max, r.eps_rms_first);
   }
 }
 
