@@ -203,9 +203,9 @@ QuantizedModel parse_blob(const uint8_t* data, size_t size) {
   if (size < 16) fail(BlobErrorKind::kTruncated, "shorter than 16 bytes");
   if (le::read_u32(data + fmt::off::kMagic) != fmt::kMagic) fail(BlobErrorKind::kBadMagic, "bad magic (not a .dpga model)");
   const uint32_t version = le::read_u32(data + fmt::off::kVersion);
-  if (version != fmt::kVersion)
+  if (version < fmt::kMinVersion || version > fmt::kVersion)
     fail(BlobErrorKind::kBadVersion, "format version " + std::to_string(version) + ", this build reads " +
-                                         std::to_string(fmt::kVersion));
+                                         std::to_string(fmt::kMinVersion) + " to " + std::to_string(fmt::kVersion));
   const uint32_t total = le::read_u32(data + fmt::off::kBlobBytes);
   if (size < total) fail(BlobErrorKind::kTruncated, "truncated: " + std::to_string(size) + " of " + std::to_string(total) + " bytes");
   if (total < fmt::kHeaderBytes) fail(BlobErrorKind::kTruncated, "shorter than its header");

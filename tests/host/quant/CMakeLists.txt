@@ -15,3 +15,8 @@ if(TARGET quant_test_wide)
   target_link_libraries(quant_test_wide PRIVATE ${_wide_deps})
   set_tests_properties(quant_test_wide PROPERTIES TIMEOUT 300)
 endif()
+# The dp-family test drives the target library (markers, loader, the whole policy) in-process.
+if(TARGET quant_test_dp_format)
+  target_link_libraries(quant_test_dp_format PRIVATE dpga_target)
+  set_tests_properties(quant_test_dp_format PROPERTIES TIMEOUT 300)
+endif()
