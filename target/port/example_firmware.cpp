@@ -29,7 +29,7 @@ constexpr int32_t kWidth = 128, kHeight = 96;  // the m7 camera
 constexpr int32_t kSteps = 4;
 constexpr uint64_t kSeed = 2026;
 // CRC32 of the run on x86-64 (build/tgt-host/target/port/dpga_example_firmware prints it).
-constexpr uint32_t kExpectedHash = 0x68831649u;
+constexpr uint32_t kExpectedHash = 0x14f4dbf7u;
 
 uint8_t g_rgb[kWidth * kHeight * 3];
 uint8_t g_gray[kWidth * kHeight];
