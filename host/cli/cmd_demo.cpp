@@ -1,7 +1,7 @@
 // `dpga demo` (scripts/demo): the main job on the embedded default, end to end, by running this
 // same binary's subcommands (no duplicated code): record Ring demonstrations -> oracle annotation
-// -> train DP-GA (default) and DP -> quantize DP-GA -> evaluate DP-GA through the target library
-// (without / with oracle correction) and DP (float: the blob format has no DP variant) in all four
+// -> train DP-GA (default) and DP -> quantize both -> evaluate both through the target library
+// (DP-GA without / with oracle correction, DP without: it takes no keypoints) in all four
 // conditions -> merged table, bar chart, one video per condition. Steps whose output exists are
 // skipped, so an interrupted demo resumes.
 #include <unistd.h>
@@ -73,10 +73,13 @@ void run() {
           bin + " train --config " + args.config + " --variant " + v + " --data " + o + "/data/ring.h5 --out " + o +
               "/train_" + v + " --steps " + std::to_string(steps) + " --seed 0" + th,
           o + "/train_" + v + "/final.ckpt");
-  stage("quantize DP-GA -> .dpga (target library blob)",
-        bin + " quantize --ckpt " + o + "/train_default/final.ckpt --data " + o + "/data/ring.h5 --out " + o +
-            "/dpga_default.dpga",
-        o + "/dpga_default.dpga");
+  for (const std::string v : {"default", "dp"})
+    stage("quantize " + v + " -> .dpga (target library blob)",
+          bin + " quantize --ckpt " + o + "/train_" + v + "/final.ckpt --data " + o + "/data/ring.h5 --out " + o +
+              "/dpga_" + v + ".dpga" +
+              // --quick: the int16 selection's trials dominate a small run; fewer windows keep it short.
+              (args.quick ? " --calib 16 --heldout 8 --int16-select 4" : ""),
+          o + "/dpga_" + v + ".dpga");
   const std::string ev = bin + " eval --task ring --conditions id,pos-ood,app-ood,pos-app-ood --rollouts " +
                          std::to_string(rollouts) + " --seed 0" + th;
   stage("evaluate DP-GA (target library in the loop), no correction",
@@ -87,8 +90,8 @@ void run() {
         ev + " --policy " + o + "/dpga_default.dpga --correct oracle --click-noise 1 --out " + o +
             "/eval_dpga_oracle --video " + o + "/videos",
         o + "/eval_dpga_oracle/rollouts.csv");
-  stage("evaluate DP (float checkpoint: the .dpga format has no DP variant)",
-        ev + " --policy " + o + "/train_dp/final.ckpt --correct none --out " + o + "/eval_dp", o + "/eval_dp/rollouts.csv");
+  stage("evaluate DP (target library in the loop)",
+        ev + " --policy " + o + "/dpga_dp.dpga --correct none --out " + o + "/eval_dp", o + "/eval_dp/rollouts.csv");
   stage("table", bin + " eval --report " + o + "/eval_dpga_none/rollouts.csv " + o + "/eval_dpga_oracle/rollouts.csv " +
                      o + "/eval_dp/rollouts.csv --out " + o,
         "");
