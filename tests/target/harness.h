@@ -95,6 +95,27 @@ inline int finish() {
   return counts().failed == 0 ? 0 : 1;
 }
 
+// The end of a hash-checked test's main: on Linux, `BINARY -` (any first argument starting with
+// '-') prints `label hash` and exits 0, which is how a new expected hash is taken after a
+// deliberate change; otherwise the hash is checked against `want` and the summary printed.
+inline int finish_with_hash(int argc, char** argv, const char* label, uint32_t got, uint32_t want,
+                            const char* name) {
+#if defined(__linux__)
+  if (argc > 1 && argv[1][0] == '-') {
+    print(label);
+    print(" ");
+    print_hex32(got);
+    print("\n");
+    return 0;
+  }
+#else
+  (void)argc;
+  (void)argv;
+#endif
+  check_hash(got, want, name);
+  return finish();
+}
+
 }  // namespace harness
 }  // namespace dpga
 

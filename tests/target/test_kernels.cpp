@@ -934,17 +934,5 @@ int main(int argc, char** argv) {
   test_group_norm_paths();
   test_layer_norm_rows();
   test_graph_ops();
-#if defined(__linux__)
-  if (argc > 1 && argv[1][0] == '-') {
-    harness::print("kernels ");
-    harness::print_hex32(g_hash);
-    harness::print("\n");
-    return 0;
-  }
-#else
-  (void)argc;
-  (void)argv;
-#endif
-  harness::check_hash(g_hash, kKernelsHash, "kernels_hash");
-  return harness::finish();
+  return harness::finish_with_hash(argc, argv, "kernels", g_hash, kKernelsHash, "kernels_hash");
 }

@@ -183,17 +183,5 @@ int main(int argc, char** argv) {
   test_film();
   test_add();
   test_conv1d_s16_s16();
-#if defined(__linux__)
-  if (argc > 1 && argv[1][0] == '-') {
-    harness::print("kernels_wide ");
-    harness::print_hex32(g_hash);
-    harness::print("\n");
-    return 0;
-  }
-#else
-  (void)argc;
-  (void)argv;
-#endif
-  harness::check_hash(g_hash, kWideHash, "kernels_wide_hash");
-  return harness::finish();
+  return harness::finish_with_hash(argc, argv, "kernels_wide", g_hash, kWideHash, "kernels_wide_hash");
 }

@@ -283,17 +283,5 @@ int main(int argc, char** argv) {
   test_loader_statuses();
   test_policy();
   test_coord_variant();
-#if defined(__linux__)
-  if (argc > 1 && argv[1][0] == '-') {
-    harness::print("model ");
-    harness::print_hex32(g_hash);
-    harness::print("\n");
-    return 0;
-  }
-#else
-  (void)argc;
-  (void)argv;
-#endif
-  harness::check_hash(g_hash, kModelHash, "model_hash");
-  return harness::finish();
+  return harness::finish_with_hash(argc, argv, "model", g_hash, kModelHash, "model_hash");
 }
