@@ -111,6 +111,7 @@ inline int finish_with_hash(int argc, char** argv, const char* label, uint32_t g
 #else
   (void)argc;
   (void)argv;
+  (void)label;
 #endif
   check_hash(got, want, name);
   return finish();
