@@ -20,7 +20,7 @@ struct Args {
   int stride = 1, threads = 2, ddim_steps = 0;
   double ddim_eta = -1;
   uint64_t seed = 0;
-  bool raw_weights = false, ddpm = false, json = false, quiet = false;
+  bool raw_weights = false, ddpm = false, json = false, quiet = false, override_annotated = false;
 } args;
 
 void run_offline_eval() {
@@ -52,6 +52,7 @@ void run_offline_eval() {
   o.stride = args.stride;
   o.seed = args.seed;
   o.progress = !args.quiet && !args.json;
+  o.override_annotated = args.override_annotated;
   const OfflineEvalResult r = offline_eval(policy, ptrs, o);
   nlohmann::json j = r.to_json();
   j["checkpoint"] = args.ckpt;
@@ -59,6 +60,7 @@ void run_offline_eval() {
   j["step"] = ckpt.meta.value("step", 0);
   j["episode_ids"] = ids;
   j["sampler"] = args.ddpm ? "ddpm" : "ddim";
+  j["override_annotated"] = args.override_annotated;
   j["weights"] = args.raw_weights ? "raw" : "ema";
   if (args.json) {
     std::printf("%s\n", j.dump(2).c_str());
@@ -93,6 +95,8 @@ Command offline_eval_command("offline-eval", "keypoint RMSE and sampler action M
   app.add_option("--threads", args.threads, "OpenMP threads")->capture_default_str();
   app.add_option("--ddim-steps", args.ddim_steps, "DDIM steps (default: the config's)");
   app.add_option("--ddim-eta", args.ddim_eta, "DDIM eta in [0, 1] (default: the config's)");
+  app.add_flag("--override-annotated", args.override_annotated,
+               "condition through the override path at the annotated keypoints (keypoint variants)");
   app.add_flag("--ddpm", args.ddpm, "sample with the full DDPM instead of DDIM");
   app.add_flag("--raw-weights", args.raw_weights, "use the raw instead of the EMA weights");
   app.add_flag("--quiet", args.quiet, "no progress bar");

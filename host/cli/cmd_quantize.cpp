@@ -28,7 +28,8 @@ struct Args {
   int calib = 48, heldout = 16, int16_select = 32, int16_max = fmt::kMaxWideTensors;
   double range_percentile = 100.0;
   long long random_init = -1;
-  bool raw_weights = false, json = false, int16_all = false;
+  bool raw_weights = false, json = false, int16_all = false, unet_s16 = false;
+  int sensitivity = 0;
 } args;
 
 // Observation windows (To frames ending at t, padded with the first frame) from the dataset.
@@ -134,12 +135,16 @@ void run() {
   quant::WideOptions wide;
   wide.select_samples = args.int16_select;
   wide.max_tensors = args.int16_max;
+  wide.unet_s16 = args.unet_s16;
+  if (args.unet_s16) wide.select_samples = 0;
   if (args.int16_all) {  // every candidate int16, no measurement (experiments)
+    require(!args.unet_s16, "--int16-all and --unet-int16 exclude each other");
     wide.fixed.assign(fmt::kMaxWideTensors, 0);
     for (int t = 0; t < 2 * fmt::unet::norm_chains(dims); ++t) wide.fixed[t] = 1;
   }
   quant::WideReport wide_report;
-  quant::QuantizedModel m = quant::quantize_model(*net, sn, an, calib, task, args.range_percentile, wide, &wide_report);
+  quant::RangeMap ranges;
+  quant::QuantizedModel m = quant::quantize_model(*net, sn, an, calib, task, args.range_percentile, wide, &wide_report, &ranges);
   if (!eps.empty()) {
     const data::Episode& e0 = eps[0];
     for (int c = 0; c < dims.cameras; ++c)
@@ -158,19 +163,25 @@ void run() {
   write_file_atomically(args.out, blob);
   if (!args.header.empty()) quant::write_c_header(args.header, args.name, blob);
   bar.update(2, "written");
-  const quant::QuantReport r = quant::compare_float_int(*net, sn, an, m, held, 1000);
+  const quant::QuantReport r = quant::compare_float_int(*net, sn, an, m, held, 1000, &ranges);
   bar.finish();
+  std::vector<quant::SensitivityRow> sens;
+  if (args.sensitivity > 0) {
+    const std::vector<quant::PolicySample> part(held.begin(), held.begin() + std::min<size_t>(held.size(), args.sensitivity));
+    sens = quant::unet_sensitivity(*net, sn, an, ranges, part, 1000, m.dims);
+  }
   nlohmann::json j = {{"out", args.out},
                       {"bytes", blob.size()},
-                      {"arena_bytes", fmt::arena_bytes(dims)},
+                      {"arena_bytes", fmt::arena_bytes(m.dims)},
                       {"variant", policy::variant_name(net->variant())},
                       {"calibration_samples", calib.size()},
                       {"report", r.to_json()},
                       {"int16_choice", wide_report.to_json()}};
+  for (const quant::SensitivityRow& row : sens) j["sensitivity"][row.tensors] = row.action_rms;
   if (args.json) {
     std::printf("%s\n", j.dump(2).c_str());
   } else {
-    std::printf("wrote %s (%zu bytes, arena %u bytes)\n", args.out.c_str(), blob.size(), fmt::arena_bytes(dims));
+    std::printf("wrote %s (%zu bytes, arena %u bytes)\n", args.out.c_str(), blob.size(), fmt::arena_bytes(m.dims));
     if (wide_report.samples > 0) {
       std::string chosen;
       for (const quant::WideCandidate& c : wide_report.candidates)
@@ -186,6 +197,11 @@ void run() {
       std::printf("float vs integer on %d held-out samples: keypoints %.3f px mean (max %.3f; goal <= 1.0), "
                   "DDIM actions RMS %.4f normalized (max %.4f; goal <= 0.03), first-step eps RMS %.4f\n",
                   r.samples, r.kp_mean_px, r.kp_max_px, r.action_rms, r.action_max, r.eps_rms_first);
+    std::printf("error split: the float sampler on the integer condition is %.4f RMS from the float one (the rest is "
+                "the integer U-Net); condition |int - float| RMS image part %.4f, state part %.4f (int8 step %.4f)\n",
+                r.action_rms_from_cond, r.cond_rms_image, r.cond_rms_state, r.cond_step);
+    if (!sens.empty()) std::printf("sensitivity (float sampler, one U-Net tensor class on its integer grid, action RMS):\n");
+    for (const quant::SensitivityRow& row : sens) std::printf("  %-18s %.4f\n", row.tensors.c_str(), row.action_rms);
   }
 }
 
@@ -210,6 +226,11 @@ cli::Command quantize_command("quantize", "quantize a checkpoint into a .dpga mo
       ->check(CLI::Range(0, 100000));
   app.add_option("--int16-max", args.int16_max, "at most this many int16 U-Net tensors (budget)")
       ->check(CLI::Range(0, fmt::kMaxWideTensors));
+  app.add_option("--sensitivity", args.sensitivity,
+                 "on this many held-out samples, the action RMS of each U-Net tensor class rounded alone")
+      ->check(CLI::Range(0, 100000));
+  app.add_flag("--unet-int16", args.unet_s16,
+               "every U-Net activation int16 (int8 weights; docs/quantization.md: variants whose int8 U-Net misses 0.03)");
   app.add_flag("--int16-all", args.int16_all, "every U-Net GroupNorm / Mish output int16 (no measurement)");
   cli::add_json_flag(app, args.json);
   app.callback(run);

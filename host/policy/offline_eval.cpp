@@ -51,6 +51,8 @@ OfflineEvalResult offline_eval(FloatPolicy& policy, const std::vector<const data
   const bool kp_variant = variant_uses_keypoints(policy.variant());
   // mop-* sees markers at the annotated keypoints, as in training (the rollout uses tracked ones).
   const bool mop = policy.variant() == Variant::kMopBox || policy.variant() == Variant::kMopPoint;
+  require(!o.override_annotated || kp_variant, "offline evaluation: overrides need a keypoint variant");
+  const bool marked = mop || o.override_annotated;
 
   int64_t total_frames = 0;
   for (const auto* ep : episodes) total_frames += ep->num_steps();
@@ -76,7 +78,7 @@ OfflineEvalResult offline_eval(FloatPolicy& policy, const std::vector<const data
               "offline evaluation: image size differs from the model's");
       cam.push_back(found);
     }
-    if (kp_variant || mop)
+    if (kp_variant || marked)
       for (int c : cam)
         require(c < static_cast<int>(ep.camera_keypoints.size()) && ep.camera_keypoints[c].has_annotation(),
                 "offline evaluation: an episode has no keypoint annotation (run dpga annotate first)");
@@ -87,7 +89,7 @@ OfflineEvalResult offline_eval(FloatPolicy& policy, const std::vector<const data
       for (int c : cam) obs.images.push_back(ep.frame(c, t));
       obs.state.assign(ep.joint_pos.row(t).data(), ep.joint_pos.row(t).data() + cfg.state_dim);
       KeypointOverridePx marks;
-      if (mop) {
+      if (marked) {
         marks.pixels.assign(static_cast<size_t>(C) * K * 2, 0.0);
         marks.mask.assign(static_cast<size_t>(C) * K, 0);
         for (int ci = 0; ci < C; ++ci)
@@ -99,7 +101,7 @@ OfflineEvalResult offline_eval(FloatPolicy& policy, const std::vector<const data
             marks.mask[ci * K + k] = 1;
           }
       }
-      const std::vector<double> kp = policy.observe(obs, mop ? &marks : nullptr);
+      const std::vector<double> kp = policy.observe(obs, marked ? &marks : nullptr);
       bar.update(++done);
       if (t % o.stride != 0) continue;
       if (kp_variant && !kp.empty())

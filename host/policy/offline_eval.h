@@ -5,7 +5,8 @@
 //   * action MSE of the float DDIM sampler's chunk vs the demonstrated chunk (the same windows
 //     and padding as training, normalised to [-1, 1]), against a constant baseline that
 //     predicts the training set's mean action for every step.
-// For mop-* the markers are drawn at the annotated keypoints (as in training).
+// For mop-* the markers are drawn at the annotated keypoints (as in training); with
+// override_annotated, keypoint variants take their annotated keypoints through the override path.
 // Frames are fed in order through FloatPolicy::observe, so the observation history is the
 // rollout's (first frame padded after reset).
 #include <cmath>
@@ -23,6 +24,9 @@ struct OfflineEvalOptions {
   int stride = 1;          // evaluate every stride-th window (keypoints: every stride-th frame)
   uint64_t seed = 0;       // sampler noise: seed of window (e, t) = hash(seed, e, t)
   bool progress = true;
+  // Keypoint variants: condition every frame through the override path at the annotated
+  // keypoints (what a correction feeds the policy), instead of the predicted features.
+  bool override_annotated = false;
 };
 
 struct OfflineEvalResult {

@@ -565,6 +565,7 @@ std::vector<std::vector<int32_t>> IntReference::film_accumulators(const std::vec
 
 std::vector<int16_t> IntReference::unet(const std::vector<int16_t>& x, int k,
                                         const std::vector<std::vector<int32_t>>& G) const {
+  if (m_.dims.unet_s16) return unet_s16(x, k, G);
   const Graph g(m_);
   const fmt::Dims& d = m_.dims;
   const int Lv = d.unet_levels, ks = d.kernel_size, Da = d.action_dim;
@@ -684,6 +685,160 @@ SampleTrace IntReference::sample(const std::vector<int8_t>& mg, uint64_t seed) c
     tr.actions_q16[i] = sat32(amid[a] + rounding_divide_by_pot64(int64_t{x[i]} * ahalf[a], 12));
   }
   return tr;
+}
+
+// ---- the int16 U-Net ------------------------------------------------------------------------
+// Every activation int16 with zero point 0 (model-format.md §3.4 "int16 U-Net"): the int8 graph's
+// operations with int16 tensors, int64 conv accumulators and bias, requantize64; written here
+// from the spec, in int64, independently of target/src/kernels/wide.cpp.
+std::vector<int16_t> IntReference::unet_s16(const std::vector<int16_t>& x, int k,
+                                            const std::vector<std::vector<int32_t>>& G) const {
+  const fmt::Dims& d = m_.dims;
+  const int Lv = d.unet_levels, ks = d.kernel_size;
+  using fmt::kUnet;
+  namespace u = fmt::unet;
+  using V16 = std::vector<int16_t>;
+  auto S = [&](uint32_t layer, uint32_t role) -> const Vec& { return m_.at(fmt::section_id(kUnet, layer, role)); };
+  auto clamp16 = [](int64_t v, int64_t lo, int64_t hi) { return static_cast<int16_t>(std::clamp(v, lo, hi)); };
+  // conv1d: [len][Ci] -> [Lo][Co], Lo = (len + 2 pad - kk) / stride + 1.
+  auto conv = [&](const V16& in, int len, int Ci, uint32_t layer, int Co, int kk, int stride, int pad) {
+    const Vec& p = S(layer, fmt::kParams);
+    const Vec &w = S(layer, fmt::kWeights), &b = S(layer, fmt::kBias), &m = S(layer, fmt::kMult), &sh = S(layer, fmt::kShift);
+    const int Lo = (len + 2 * pad - kk) / stride + 1;
+    V16 y(static_cast<size_t>(Lo) * Co);
+    for (int t = 0; t < Lo; ++t)
+      for (int oc = 0; oc < Co; ++oc) {
+        int64_t acc = b[oc];
+        for (int j = 0; j < kk; ++j) {
+          const int i = t * stride - pad + j;
+          if (i < 0 || i >= len) continue;
+          for (int ic = 0; ic < Ci; ++ic) acc += int64_t{in[static_cast<size_t>(i) * Ci + ic]} * w[(static_cast<size_t>(oc) * kk + j) * Ci + ic];
+        }
+        y[static_cast<size_t>(t) * Co + oc] = clamp16(int64_t{fx::requantize64(acc, int32_t(m[oc]), int(sh[oc]))} + p[1], p[2], p[3]);
+      }
+    return y;
+  };
+  // GroupNorm (fixed-point.md "Normalisation", x' = x - zp with zp 0) then the 513-entry Mish.
+  auto norm_mish = [&](const V16& h, int len, int C, int chain) {
+    const uint32_t layer = u::norm_chain_layer(d, chain);
+    const Vec& p = S(layer, fmt::kParams);
+    const Vec &gamma = S(layer, fmt::kGamma), &beta = S(layer, fmt::kBias), &m = S(layer, fmt::kMult), &sh = S(layer, fmt::kShift);
+    const Vec& t = S(layer + 1, fmt::kTable);
+    const int64_t eps = static_cast<int64_t>((static_cast<uint64_t>(static_cast<uint32_t>(p[2])) << 32) | static_cast<uint32_t>(p[1]));
+    const int cg = C / d.groups;
+    const int64_t n = int64_t{len} * cg;
+    V16 y(h.size());
+    for (int g = 0; g < d.groups; ++g) {
+      int64_t s1 = 0, s2 = 0;
+      for (int tt = 0; tt < len; ++tt)
+        for (int c = g * cg; c < (g + 1) * cg; ++c) {
+          const int64_t v = h[static_cast<size_t>(tt) * C + c] - p[0];
+          s1 += v;
+          s2 += v * v;
+        }
+      const int64_t Vv = std::max<int64_t>(1, n * s2 - s1 * s1 + eps);
+      int q = 30;
+      while (q > 0 && (static_cast<unsigned __int128>(Vv) << (2 * q)) >= (static_cast<unsigned __int128>(1) << 62)) --q;
+      const uint64_t r = fx::isqrt_u64(static_cast<uint64_t>(Vv) << (2 * q));
+      const uint64_t inv = ((uint64_t{1} << (30 + q)) + r / 2) / r;
+      for (int tt = 0; tt < len; ++tt)
+        for (int c = g * cg; c < (g + 1) * cg; ++c) {
+          const size_t i = static_cast<size_t>(tt) * C + c;
+          const int64_t z = sat16(sat32(rounding_divide_by_pot64((n * (h[i] - p[0]) - s1) * static_cast<int64_t>(inv), 19)));
+          const int32_t a = sat32(z * gamma[c] + beta[c]);
+          const int64_t zn = std::clamp<int64_t>(int64_t{rq(a, m[c], sh[c])} + p[3], p[4], p[5]);
+          const int64_t uu = zn + 32768, seg = uu / 128, f = uu % 128;
+          y[i] = sat16(t[seg] + rounding_divide_by_pot64((t[seg + 1] - t[seg]) * f, 7));
+        }
+    }
+    return y;
+  };
+  auto add = [&](const V16& a, const V16& b, uint32_t layer) {
+    const Vec& p = S(layer, fmt::kParams);
+    V16 y(a.size());
+    for (size_t i = 0; i < a.size(); ++i) {
+      const int32_t x1 = rq(sat32((int64_t{a[i]} - p[0]) * (int64_t{1} << p[6])), p[1], p[2]);
+      const int32_t x2 = rq(sat32((int64_t{b[i]} - p[3]) * (int64_t{1} << p[6])), p[4], p[5]);
+      y[i] = clamp16(sat32(int64_t{rq(sat32(int64_t{x1} + x2), p[7], p[8])} + p[9]), p[10], p[11]);
+    }
+    return y;
+  };
+  auto res = [&](int r, const V16& X) {
+    int in, out, len;
+    u::res_channels(d, r, &in, &out, &len);
+    const uint32_t b = u::res_base(r);
+    const V16 hm = norm_mish(conv(X, len, in, b + u::kB0Conv, out, ks, 1, ks / 2), len, out, 2 * r);
+    const Vec &fp = S(b + u::kFilm, fmt::kParams), &fm = S(b + u::kFilm, fmt::kMult), &fs = S(b + u::kFilm, fmt::kShift);
+    const Vec& T = S(b + u::kFilm, fmt::kTable);
+    V16 hf(hm.size());
+    for (int c = 0; c < out; ++c) {
+      const int32_t as = sat32(int64_t{G[r][c]} + T[static_cast<size_t>(k) * 2 * out + c]);
+      const int32_t ab = sat32(int64_t{G[r][out + c]} + T[static_cast<size_t>(k) * 2 * out + out + c]);
+      const int64_t Sc = sat16(rq(as, fm[c], fs[c]));
+      const int64_t Bc = rq(ab, fm[out + c], fs[out + c]);
+      for (int t = 0; t < len; ++t) {
+        const size_t i = static_cast<size_t>(t) * out + c;
+        hf[i] = sat16(rq(sat32(Sc * hm[i] + Bc), fp[1], fp[2]));
+      }
+    }
+    const V16 h1 = norm_mish(conv(hf, len, out, b + u::kB1Conv, out, ks, 1, ks / 2), len, out, 2 * r + 1);
+    return add(h1, in != out ? conv(X, len, in, b + u::kResConv, out, 1, 1, 0) : X, b + u::kResAdd);
+  };
+  const uint32_t T = u::tail_base(d);
+  std::vector<V16> skip(Lv);
+  V16 X = x;
+  int len = d.action_horizon;
+  for (int i = 0; i < Lv; ++i) {
+    X = res(2 * i, X);
+    skip[i] = res(2 * i + 1, X);
+    if (i + 1 < Lv) {
+      X = conv(skip[i], len, d.down_dims[i], T + u::kDown + i, d.down_dims[i], 3, 2, 1);
+      len /= 2;
+    } else {
+      X = skip[i];
+    }
+  }
+  X = res(2 * Lv, X);
+  X = res(2 * Lv + 1, X);
+  for (int j = 0; j + 1 < Lv; ++j) {
+    const int ca = d.down_dims[Lv - 1 - j];
+    const V16& Sk = skip[Lv - 1 - j];
+    const Vec& cp = S(T + u::kConcat + j, fmt::kParams);
+    V16 cat(static_cast<size_t>(len) * 2 * ca);
+    for (int t = 0; t < len; ++t)
+      for (int c = 0; c < ca; ++c) {
+        cat[static_cast<size_t>(t) * 2 * ca + c] = sat16(rq(X[static_cast<size_t>(t) * ca + c], cp[1], cp[2]));
+        cat[static_cast<size_t>(t) * 2 * ca + ca + c] = sat16(rq(Sk[static_cast<size_t>(t) * ca + c], cp[4], cp[5]));
+      }
+    X = res(2 * Lv + 3 + 2 * j, res(2 * Lv + 2 + 2 * j, cat));
+    // conv_transpose1d: input i, tap jj -> output t = 2 i + jj - 1.
+    const int dn = d.down_dims[Lv - 2 - j];
+    const uint32_t up = T + u::kUp + j;
+    const Vec& p = S(up, fmt::kParams);
+    const Vec &w = S(up, fmt::kWeights), &b = S(up, fmt::kBias), &m = S(up, fmt::kMult), &sh = S(up, fmt::kShift);
+    std::vector<int64_t> acc(static_cast<size_t>(2 * len) * dn);
+    for (int t = 0; t < 2 * len; ++t)
+      for (int oc = 0; oc < dn; ++oc) acc[static_cast<size_t>(t) * dn + oc] = b[oc];
+    for (int i = 0; i < len; ++i)
+      for (int jj = 0; jj < 4; ++jj) {
+        const int t = 2 * i + jj - 1;
+        if (t < 0 || t >= 2 * len) continue;
+        for (int oc = 0; oc < dn; ++oc)
+          for (int ic = 0; ic < dn; ++ic)
+            acc[static_cast<size_t>(t) * dn + oc] += int64_t{X[static_cast<size_t>(i) * dn + ic]} * w[(static_cast<size_t>(oc) * 4 + jj) * dn + ic];
+      }
+    V16 yv(acc.size());
+    for (int t = 0; t < 2 * len; ++t)
+      for (int oc = 0; oc < dn; ++oc) {
+        const size_t i = static_cast<size_t>(t) * dn + oc;
+        yv[i] = clamp16(int64_t{fx::requantize64(acc[i], int32_t(m[oc]), int(sh[oc]))} + p[1], p[2], p[3]);
+      }
+    X = yv;
+    len *= 2;
+  }
+  const int d0 = d.down_dims[0];
+  X = norm_mish(conv(X, len, d0, T + u::kFinalConv, d0, ks, 1, ks / 2), len, d0, 2 * d.res_blocks());
+  return conv(X, len, d0, T + u::kEpsConv, d.action_dim, 1, 1, 0);
 }
 
 }  // namespace dpga::quant

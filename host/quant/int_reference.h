@@ -65,6 +65,8 @@ class IntReference {
   const QuantizedModel& model() const { return m_; }
 
  private:
+  // The int16 U-Net (Dims::unet_s16), model-format.md §3.4 "int16 U-Net".
+  std::vector<int16_t> unet_s16(const std::vector<int16_t>& x, int k, const std::vector<std::vector<int32_t>>& film_g) const;
   const QuantizedModel& m_;
 };
 

@@ -99,6 +99,7 @@ void validate_parameters(const QuantizedModel& m) {
       for (int64_t x : v)
         if (x < -(1 << 24) || x > (1 << 24)) bad(id, "override offset out of range");
     if (role != fmt::kParams) continue;
+    const bool s16_unet = m.dims.unet_s16 != 0 && comp == fmt::kUnet;  // every U-Net activation int16
     if (v.size() == fmt::kConvParams && has(fmt::kWeights) && !has(fmt::kTable)) {  // conv / linear
       const bool s16_out = v[2] < -128 || v[3] > 127;
       const int64_t lo = s16_out ? -32768 : -128, hi = s16_out ? 32767 : 127;
@@ -109,10 +110,11 @@ void validate_parameters(const QuantizedModel& m) {
       ms(id, v[4], v[5], 30);
       ms(id, v[7], v[8], 30);
       if (v[6] < 0 || v[6] > 24) bad(id, "bad left shift");
-      if (v[10] > v[11] || v[10] < -128 || v[11] > 127) bad(id, "bad output clamp");
+      const int64_t lo = s16_unet ? -32768 : -128, hi = s16_unet ? 32767 : 127;
+      if (v[10] > v[11] || v[10] < lo || v[11] > hi) bad(id, "bad output clamp");
     } else if (v.size() == fmt::kNormParams && has(fmt::kGamma)) {
-      bool s16_out = false;  // a U-Net GroupNorm chosen int16 (Dims::unet_wide)
-      if (comp == fmt::kUnet)
+      bool s16_out = s16_unet;  // a U-Net GroupNorm chosen int16 (Dims::unet_wide, unet_s16)
+      if (comp == fmt::kUnet && !s16_unet)
         for (int i = 0; i < fmt::unet::norm_chains(m.dims); ++i)
           if (fmt::unet::norm_chain_layer(m.dims, i) == layer) s16_out = fmt::unet::norm_wide(m.dims, i);
       const int64_t lo = s16_out ? -32768 : -128, hi = s16_out ? 32767 : 127;

@@ -75,10 +75,12 @@ struct Ctx {
   QuantizedModel* em;
   const RangeMap* rg;
   const fmt::Dims* dims = nullptr;  // its unet_wide flags pick int16 tensors
+  const std::function<bool(uint32_t)>* fake = nullptr;  // FloatGraph::fake
 
   // Whether the tensor recorded under `key` is one of the U-Net tensors chosen int16.
   bool wide(uint32_t key) const {
     if (!dims || (key >> 16) != fmt::kUnet || (key & 15u) != 0) return false;
+    if (dims->unet_s16) return true;  // every U-Net activation
     const uint32_t layer = (key >> 4) & 0xFFFu;
     for (int32_t i = 0; i < fmt::unet::norm_chains(*dims); ++i) {
       const uint32_t n = fmt::unet::norm_chain_layer(*dims, i);
@@ -101,7 +103,26 @@ struct Ctx {
   }
   FT out(uint32_t key, std::vector<float> v) const {
     observe(key, v);
+    if (fake && rg && (*fake)(key)) {
+      const QP q = qp(key);
+      const double lo = q.wide ? -32768 : -128, hi = q.wide ? 32767 : 127;
+      for (float& x : v) x = static_cast<float>(q.s * (std::clamp(std::round(x / q.s) + q.zp, lo, hi) - q.zp));
+    }
     return FT{std::move(v), qp(key)};
+  }
+  // The weights as the integer kernels see them (per output channel int8) when `fake` asks.
+  const std::vector<float>& weights_seen(uint32_t comp, uint32_t layer, const std::vector<float>& w, int co,
+                                         std::vector<float>& r) const {
+    if (!(fake && (*fake)(section_id(comp, layer, fmt::kWeights)))) return w;
+    r = w;
+    const size_t n = w.size() / co;
+    for (int c = 0; c < co; ++c) {
+      double mx = 0;
+      for (size_t i = 0; i < n; ++i) mx = std::max(mx, std::fabs(double(w[c * n + i])));
+      const double sw = mx > 0 ? mx / 127.0 : 1.0;
+      for (size_t i = 0; i < n; ++i) r[c * n + i] = static_cast<float>(sw * std::clamp(std::round(w[c * n + i] / sw), -127.0, 127.0));
+    }
+    return r;
   }
   std::vector<int64_t>& S(uint32_t comp, uint32_t layer, uint32_t role) const {
     return em->at(section_id(comp, layer, role));
@@ -169,6 +190,8 @@ struct Ctx {
   FT conv1d(const FT& x, int len, int Ci, const std::vector<float>& w, const std::vector<float>& b, int Co, int k,
             int stride, int pad, int Lo, bool relu, uint32_t comp, uint32_t layer, bool s16_in = false,
             const QP* fixed_out = nullptr) const {
+    std::vector<float> rounded;
+    const std::vector<float>& ws = weights_seen(comp, layer, w, Co, rounded);
     std::vector<float> y(static_cast<size_t>(Lo) * Co);
     for (int t = 0; t < Lo; ++t)
       for (int oc = 0; oc < Co; ++oc) {
@@ -177,7 +200,7 @@ struct Ctx {
           const int i = t * stride - pad + j;
           if (i < 0 || i >= len) continue;
           for (int ic = 0; ic < Ci; ++ic)
-            acc += double(x.v[static_cast<size_t>(i) * Ci + ic]) * w[(static_cast<size_t>(oc) * k + j) * Ci + ic];
+            acc += double(x.v[static_cast<size_t>(i) * Ci + ic]) * ws[(static_cast<size_t>(oc) * k + j) * Ci + ic];
         }
         y[static_cast<size_t>(t) * Co + oc] = static_cast<float>(relu ? std::max(acc, 0.0) : acc);
       }
@@ -187,7 +210,8 @@ struct Ctx {
       emit_conv(comp, layer, w, b, Co, x.q, o.q, false, s16_in, -32768, 32767);
     } else {
       o = out(section_id(comp, layer, 0), std::move(y));
-      emit_conv(comp, layer, w, b, Co, x.q, o.q, relu, s16_in);
+      // int16 input (the sample, or the int16 U-Net): int64 bias; int16 output: its range.
+      emit_conv(comp, layer, w, b, Co, x.q, o.q, relu, s16_in || x.q.wide, o.q.wide ? -32768 : -128, o.q.wide ? 32767 : 127);
     }
     return o;
   }
@@ -201,6 +225,8 @@ struct Ctx {
   FT conv_t1d(const FT& x, int len, int Ci, const std::vector<float>& w /* [Co][k][Ci] */,
               const std::vector<float>& b, int Co, int k, int stride, int pad, int Lo, uint32_t comp,
               uint32_t layer) const {
+    std::vector<float> rounded;
+    const std::vector<float>& ws = weights_seen(comp, layer, w, Co, rounded);
     std::vector<double> acc(static_cast<size_t>(Lo) * Co);
     for (int t = 0; t < Lo; ++t)
       for (int oc = 0; oc < Co; ++oc) acc[static_cast<size_t>(t) * Co + oc] = b[oc];
@@ -211,10 +237,10 @@ struct Ctx {
         for (int oc = 0; oc < Co; ++oc)
           for (int ic = 0; ic < Ci; ++ic)
             acc[static_cast<size_t>(t) * Co + oc] +=
-                double(x.v[static_cast<size_t>(i) * Ci + ic]) * w[(static_cast<size_t>(oc) * k + j) * Ci + ic];
+                double(x.v[static_cast<size_t>(i) * Ci + ic]) * ws[(static_cast<size_t>(oc) * k + j) * Ci + ic];
       }
     FT o = out(section_id(comp, layer, 0), std::vector<float>(acc.begin(), acc.end()));
-    emit_conv(comp, layer, w, b, Co, x.q, o.q, false, false);
+    emit_conv(comp, layer, w, b, Co, x.q, o.q, false, x.q.wide, o.q.wide ? -32768 : -128, o.q.wide ? 32767 : 127);
     return o;
   }
 
@@ -235,8 +261,8 @@ struct Ctx {
       P[6] = left;
       ms(twice_max / (double(1 << left) * o.q.s), P[7], P[8]);
       P[9] = o.q.zp;
-      P[10] = relu ? o.q.zp : -128;
-      P[11] = 127;
+      P[10] = relu ? o.q.zp : (o.q.wide ? -32768 : -128);
+      P[11] = o.q.wide ? 32767 : 127;
     }
     return o;
   }
@@ -730,7 +756,7 @@ std::vector<float> FloatGraph::mish_cond(const Encoding* frames, const double* s
 }
 
 std::vector<float> FloatGraph::unet(const std::vector<float>& xin, int k, const std::vector<float>& mg) {
-  const Ctx X{record, emit, ranges, &d_};
+  const Ctx X{record, emit, ranges, &d_, fake};
   const fmt::Dims& d = d_;
   policy::ConditionalUnet1D<float>& U = unet_net();
   const int Lv = d.unet_levels, ks = d.kernel_size, grp = d.groups, Dg = d.cond_dim(), dsed = d.step_embed_dim;
@@ -972,7 +998,7 @@ std::vector<uint8_t> frame_with_markers(const fmt::Dims& d, const PolicySample& 
 
 QuantizedModel quantize_model(policy::PolicyNet<float>& net, const policy::Normalizer& sn, const policy::Normalizer& an,
                               const std::vector<PolicySample>& calib, const std::string& task, double range_percentile,
-                              const WideOptions& wo, WideReport* wr) {
+                              const WideOptions& wo, WideReport* wr, RangeMap* ranges_out) {
   require(!calib.empty(), "quantize: no calibration samples");
   require(range_percentile > 50.0 && range_percentile <= 100.0, "quantize: --range-percentile must be in (50, 100]");
   Range::reservoir_cap = range_percentile < 100.0 ? 65536 : 0;
@@ -994,6 +1020,7 @@ QuantizedModel quantize_model(policy::PolicyNet<float>& net, const policy::Norma
     r.clip_to_percentile(range_percentile);
     r.kept = {};
   }
+  if (ranges_out) *ranges_out = ranges;
   const policy::PolicyConfig& cfg = net.config();
   // Emit pass: one sample through every op (every DDIM step for the FiLM step tables).
   auto emit_with = [&](const uint8_t* flags) {
@@ -1021,6 +1048,11 @@ QuantizedModel quantize_model(policy::PolicyNet<float>& net, const policy::Norma
     return m;
   };
   std::vector<uint8_t> flags(fmt::kMaxWideTensors, 0);
+  if (wo.unet_s16) {
+    require(wo.fixed.empty() && wo.select_samples == 0, "quantize: an int16 U-Net has no per-tensor choice");
+    g.set_unet_s16(true);
+    return emit_with(flags.data());
+  }
   if (!wo.fixed.empty()) {
     require(wo.fixed.size() <= flags.size(), "quantize: too many int16 flags");
     std::copy(wo.fixed.begin(), wo.fixed.end(), flags.begin());
@@ -1123,18 +1155,28 @@ nlohmann::json WideReport::to_json() const {
 
 nlohmann::json QuantReport::to_json() const {
   return {{"samples", samples},     {"keypoint_mean_px", kp_mean_px}, {"keypoint_max_px", kp_max_px},
-          {"action_rms", action_rms}, {"action_max", action_max},     {"eps_rms_first_step", eps_rms_first}};
+          {"action_rms", action_rms}, {"action_max", action_max},     {"eps_rms_first_step", eps_rms_first},
+          {"action_rms_from_condition", action_rms_from_cond}, {"condition_rms_image", cond_rms_image},
+          {"condition_rms_state", cond_rms_state}, {"condition_step", cond_step}};
 }
 
 QuantReport compare_float_int(policy::PolicyNet<float>& net, const policy::Normalizer& sn, const policy::Normalizer& an,
-                              const QuantizedModel& model, const std::vector<PolicySample>& samples, uint64_t seed) {
+                              const QuantizedModel& model, const std::vector<PolicySample>& samples, uint64_t seed,
+                              const RangeMap* calibration_ranges) {
   net.set_training(false);
   FloatGraph g(net, sn, an);
   const IntReference ref(model);
   const fmt::Dims& d = model.dims;
   QuantReport r;
-  double kp_sum = 0, a2 = 0, e2 = 0;
-  size_t kp_n = 0, a_n = 0, e_n = 0;
+  double kp_sum = 0, a2 = 0, e2 = 0, c2 = 0, ci2 = 0, cs2 = 0;
+  size_t kp_n = 0, a_n = 0, e_n = 0, ci_n = 0, cs_n = 0;
+  QP mq;
+  if (calibration_ranges) {
+    const auto it = calibration_ranges->find(section_id(fmt::kGlobal, fmt::glob::kMishCond, 0));
+    require(it != calibration_ranges->end(), "quantize: no calibration range for the condition");
+    mq = qp_from(it->second);
+  }
+  const int sw = d.cond_step_width(), img_w = sw - d.state_dim;
   for (size_t si = 0; si < samples.size(); ++si) {
     const PolicySample& s = samples[si];
     std::vector<FloatGraph::Encoding> fe;
@@ -1161,6 +1203,17 @@ QuantReport compare_float_int(policy::PolicyNet<float>& net, const policy::Norma
     std::vector<std::vector<float>> feps;
     const std::vector<float> fx0 = g.sample(fmg, seed + si, &feps);
     const SampleTrace it = ref.sample(img, seed + si);
+    if (calibration_ranges) {
+      std::vector<float> dq(img.size());
+      for (size_t i = 0; i < img.size(); ++i) {
+        dq[i] = static_cast<float>(mq.s * (img[i] - mq.zp));
+        const double e = dq[i] - fmg[i];
+        if (static_cast<int>(i % sw) < img_w) ci2 += e * e, ++ci_n;
+        else cs2 += e * e, ++cs_n;
+      }
+      const std::vector<float> cx0 = g.sample(dq, seed + si);
+      for (size_t i = 0; i < fx0.size(); ++i) c2 += double(cx0[i] - fx0[i]) * (cx0[i] - fx0[i]);
+    }
     for (size_t i = 0; i < fx0.size(); ++i) {
       const double e = it.x.back()[i] / 4096.0 - fx0[i];
       a2 += e * e;
@@ -1175,6 +1228,12 @@ QuantReport compare_float_int(policy::PolicyNet<float>& net, const policy::Norma
   r.kp_mean_px = kp_n ? kp_sum / kp_n : 0;
   r.action_rms = a_n ? std::sqrt(a2 / a_n) : 0;
   r.eps_rms_first = e_n ? std::sqrt(e2 / e_n) : 0;
+  if (calibration_ranges) {
+    r.action_rms_from_cond = a_n ? std::sqrt(c2 / a_n) : 0;
+    r.cond_rms_image = ci_n ? std::sqrt(ci2 / ci_n) : 0;
+    r.cond_rms_state = cs_n ? std::sqrt(cs2 / cs_n) : 0;
+    r.cond_step = mq.s;
+  }
   return r;
 }
 
@@ -1212,6 +1271,91 @@ std::vector<PolicySample> synthetic_samples(const fmt::Dims& d, int count, uint6
     for (double& v : s.state) v = rng.uniform() * 2 - 1;
   }
   return out;
+}
+
+}  // namespace dpga::quant
+
+namespace dpga::quant {
+
+std::vector<SensitivityRow> unet_sensitivity(policy::PolicyNet<float>& net, const policy::Normalizer& sn,
+                                             const policy::Normalizer& an, const RangeMap& ranges,
+                                             const std::vector<PolicySample>& samples, uint64_t seed,
+                                             const fmt::Dims& model_dims) {
+  net.set_training(false);
+  FloatGraph g(net, sn, an);
+  g.set_wide(model_dims.unet_wide);
+  g.set_unet_s16(model_dims.unet_s16 != 0);
+  const fmt::Dims& d = g.dims();
+  const uint32_t tail = un::tail_base(d);
+  // The class of a U-Net key, by its layer within a residual block or the tail (model_format.h).
+  enum Class { kConvOut, kNormOut, kMishOut, kFilmOut, kResSum, kResample, kWeights, kOther };
+  auto class_of = [&](uint32_t key) {
+    if ((key >> 16) != fmt::kUnet) return kOther;
+    const uint32_t layer = (key >> 4) & 0xFFFu, role = key & 15u;
+    if (role == fmt::kWeights) return kWeights;
+    if (role != 0) return kOther;
+    if (layer >= tail) {
+      const uint32_t t = layer - tail;
+      if (t < un::kFinalConv) return kResample;  // down / up-sampling outputs, concatenations
+      if (t == un::kFinalConv) return kConvOut;
+      if (t == un::kFinalNorm) return kNormOut;
+      if (t == un::kFinalMish) return kMishOut;
+      return kOther;
+    }
+    switch (layer % 16) {
+      case un::kB0Conv: case un::kB1Conv: case un::kResConv: return kConvOut;
+      case un::kB0Norm: case un::kB1Norm: return kNormOut;
+      case un::kB0Mish: case un::kB1Mish: return kMishOut;
+      case un::kFilm: return kFilmOut;
+      case un::kResAdd: return kResSum;
+      default: return kOther;
+    }
+  };
+  const auto mq = ranges.find(section_id(fmt::kGlobal, fmt::glob::kMishCond, 0));
+  require(mq != ranges.end(), "quantize: no calibration range for the condition");
+  const QP cq = qp_from(mq->second);
+  std::vector<std::vector<float>> mg(samples.size()), fx0(samples.size());
+  for (size_t i = 0; i < samples.size(); ++i) {
+    std::vector<FloatGraph::Encoding> fe;
+    for (int o = 0; o < d.obs_horizon; ++o) fe.push_back(g.encode(frame_with_markers(d, samples[i], o).data()));
+    mg[i] = g.mish_cond(fe.data(), samples[i].state.data(), nullptr);
+    fx0[i] = g.sample(mg[i], seed + i);
+  }
+  const char* names[] = {"conv outputs", "norm outputs", "mish outputs", "film outputs", "residual sums",
+                         "concat + resample", "conv weights"};
+  std::vector<SensitivityRow> rows;
+  auto measure = [&](const std::string& name, const std::function<bool(uint32_t)>& pick, bool round_cond) {
+    g.ranges = &ranges;
+    g.fake = &pick;
+    double e2 = 0;
+    size_t n = 0;
+    for (size_t i = 0; i < samples.size(); ++i) {
+      std::vector<float> c = mg[i];
+      if (round_cond)
+        for (float& v : c) v = static_cast<float>(cq.s * (std::clamp(std::round(v / cq.s) + cq.zp, -128.0, 127.0) - cq.zp));
+      const std::vector<float> x = g.sample(c, seed + i);
+      for (size_t j = 0; j < x.size(); ++j) e2 += double(x[j] - fx0[i][j]) * (x[j] - fx0[i][j]), ++n;
+    }
+    g.fake = nullptr;
+    g.ranges = nullptr;
+    rows.push_back({name, n ? std::sqrt(e2 / n) : 0.0});
+  };
+  for (int c = kConvOut; c <= kWeights; ++c)
+    measure(names[c], [&, c](uint32_t key) { return class_of(key) == c; }, false);
+  measure("condition", [](uint32_t) { return false; }, true);
+  measure("all", [&](uint32_t key) { return class_of(key) != kOther; }, true);
+  // What making one class exact (e.g. int16) would leave.
+  for (int c = kConvOut; c <= kWeights; ++c)
+    measure(std::string("all but ") + names[c], [&, c](uint32_t key) { const Class k = class_of(key); return k != kOther && k != c; }, true);
+  measure("all but conv+norm+mish", [&](uint32_t key) {
+    const Class k = class_of(key);
+    return k != kOther && k != kConvOut && k != kNormOut && k != kMishOut;
+  }, true);
+  measure("all but conv+sums", [&](uint32_t key) {
+    const Class k = class_of(key);
+    return k != kOther && k != kConvOut && k != kResSum;
+  }, true);
+  return rows;
 }
 
 }  // namespace dpga::quant

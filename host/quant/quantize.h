@@ -9,6 +9,7 @@
 // and the float-vs-integer report (keypoints in px, DDIM actions RMS from the same noise).
 #include <algorithm>
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <string>
 #include <vector>
@@ -78,10 +79,16 @@ class FloatGraph {
   RangeMap* record = nullptr;
   QuantizedModel* emit = nullptr;
   const RangeMap* ranges = nullptr;
+  // Sensitivity analysis (with `ranges`): the U-Net's tensors whose key `fake` accepts are
+  // rounded to their int8 / int16 grid, and its conv weights (key role fmt::kWeights) to their
+  // per-channel int8 grid, in otherwise float arithmetic.
+  const std::function<bool(uint32_t key)>* fake = nullptr;
 
   const fmt::Dims& dims() const { return d_; }
   // The U-Net tensors to quantize as int16 (fmt::Dims::unet_wide, kMaxWideTensors bytes).
   void set_wide(const uint8_t* flags) { std::copy(flags, flags + fmt::kMaxWideTensors, d_.unet_wide); }
+  // Every U-Net activation int16 (fmt::Dims::unet_s16; the unet_wide flags must be 0).
+  void set_unet_s16(bool on) { d_.unet_s16 = on ? 1 : 0; }
   std::vector<int> timesteps() const;
 
  private:
@@ -107,6 +114,7 @@ struct WideOptions {
   int select_samples = 0;        // 0: no search (all int8, or `fixed`)
   int max_tensors = fmt::kMaxWideTensors;
   std::vector<uint8_t> fixed;    // non-empty: exactly these flags, no search (tests, experiments)
+  bool unet_s16 = false;         // the whole U-Net int16 instead (no per-tensor choice)
 };
 struct WideCandidate {
   int tensor = 0;                // index into fmt::Dims::unet_wide
@@ -122,24 +130,48 @@ struct WideReport {
   nlohmann::json to_json() const;
 };
 
+// Where the integer U-Net's error comes from: the float sampler with one class of U-Net tensors
+// rounded to its integer grid at a time (the rest float), action RMS against the plain float
+// sampler from the same noise, on `samples` (their condition float). Classes: "conv outputs",
+// "norm outputs", "mish outputs", "film outputs", "residual sums", "concat + resample",
+// "conv weights", "condition" (Mish(cond) rounded), "all" of them together, and "all but X"
+// (what an exact X would leave).
+struct SensitivityRow {
+  std::string tensors;
+  double action_rms = 0;
+};
+std::vector<SensitivityRow> unet_sensitivity(policy::PolicyNet<float>& net, const policy::Normalizer& state_norm,
+                                             const policy::Normalizer& action_norm, const RangeMap& ranges,
+                                             const std::vector<PolicySample>& samples, uint64_t seed,
+                                             const fmt::Dims& model_dims);  // its int8 / int16 choice
+
 // `range_percentile` < 100 clips every activation range to the central percentile of its
 // calibration values (100 = min / max).
 QuantizedModel quantize_model(policy::PolicyNet<float>& net, const policy::Normalizer& state_norm,
                               const policy::Normalizer& action_norm, const std::vector<PolicySample>& calibration,
                               const std::string& task, double range_percentile = 100.0,
-                              const WideOptions& wide = {}, WideReport* wide_report = nullptr);
+                              const WideOptions& wide = {}, WideReport* wide_report = nullptr,
+                              RangeMap* ranges_out = nullptr);
 
 struct QuantReport {
   int samples = 0;
   double kp_mean_px = 0, kp_max_px = 0;      // |int - float| keypoint distance, pixels
   double action_rms = 0, action_max = 0;     // normalized units, same initial noise
   double eps_rms_first = 0;                  // first DDIM step eps RMS (Q12 units / 4096)
+  // Where the action error comes from (only with the calibration ranges; -1 = not measured):
+  // the float sampler run on the dequantized integer condition vs on the float condition (the
+  // encoder + conditioning share; the rest is the integer U-Net / sampler), and the condition's
+  // own |int - float| RMS in float units, split into the image part (features / coordinates /
+  // global feature) and the state part, with the condition's int8 step.
+  double action_rms_from_cond = -1;
+  double cond_rms_image = -1, cond_rms_state = -1, cond_step = -1;
   nlohmann::json to_json() const;
 };
 
 QuantReport compare_float_int(policy::PolicyNet<float>& net, const policy::Normalizer& state_norm,
                               const policy::Normalizer& action_norm, const QuantizedModel& model,
-                              const std::vector<PolicySample>& samples, uint64_t seed);
+                              const std::vector<PolicySample>& samples, uint64_t seed,
+                              const RangeMap* calibration_ranges = nullptr);
 
 // mop-*: the sample's frame o for camera c with its markers drawn (host/policy/markers.h); the
 // plain frame for other variants or without marker positions.

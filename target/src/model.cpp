@@ -5,6 +5,7 @@
 #include "dpga/dpga.h"
 #include "dpga_shared/crc32.h"
 #include "dpga_shared/little_endian.h"
+#include "kernels/wide.h"  // group_norm_s16
 #include "model_internal.h"
 
 namespace dpga {
@@ -70,8 +71,9 @@ bool arena_plan(const fmt::Dims& d, ArenaPlan* p) {
   p->x = take(2 * Ta * Da);
   p->eps = take(2 * Ta * Da);
   take(2 * Ta * Da);  // x0 of the formula: the DDIM update runs in place
-  p->skips = take(skips);
-  for (int i = 0; i < 6; ++i) p->work[i] = take(widest);
+  const uint32_t act = d.unet_s16 ? 2u : 1u;  // bytes per U-Net activation (model_format.h arena_bytes)
+  p->skips = take(act * skips);
+  for (int i = 0; i < 6; ++i) p->work[i] = take(act * widest);
   p->film = take(4 * film);
   p->scratch = take(4 * widest);
   p->end = o;
@@ -117,6 +119,14 @@ void norm_layer_s16(const Model& m, uint32_t comp, uint32_t layer, const int8_t*
   kernels::group_norm_s8_s16(in, len, channels, np, rq, out);
 }
 
+void norm_layer_s16_s16(const Model& m, uint32_t comp, uint32_t layer, const int16_t* in, int32_t len,
+                        int32_t channels, int32_t groups, int16_t* out) {
+  kernels::NormParams np;
+  kernels::Requant rq;
+  norm_params(m, comp, layer, groups, &np, &rq);
+  kernels::group_norm_s16(in, len, channels, np, rq, out);
+}
+
 void norm_layer(const Model& m, uint32_t comp, uint32_t layer, const int8_t* in, int32_t len, int32_t channels,
                 int32_t groups, int8_t* out) {
   kernels::NormParams np;
@@ -138,6 +148,7 @@ bool params_ok(const Model& m, uint32_t id, uint32_t dtype, uint32_t count) {
   const uint8_t* data = section(m, id);
   const int32_t* v = reinterpret_cast<const int32_t*>(data);
   auto has = [&](uint32_t r) { return section(m, fmt::section_id(comp, layer, r)) != nullptr; };
+  const bool s16_unet = m.dims.unet_s16 != 0 && comp == fmt::kUnet;
   auto bias64 = [&]() {
     const uint8_t* e = entry(m, fmt::section_id(comp, layer, fmt::kBias));
     return e != nullptr && le::read_u32(e + 4) == fmt::kI64;
@@ -182,23 +193,31 @@ bool params_ok(const Model& m, uint32_t id, uint32_t dtype, uint32_t count) {
   switch (count) {
     case fmt::kConvParams:  // conv / linear (bias present), film (table), pv
       if (has(fmt::kBias)) {
+        // The int16 U-Net's convs ignore zero points (symmetric int16): the records must say 0.
+        if (s16_unet) return v[0] == 0 && v[1] == 0 && range_ok(v[2], v[3], -32768, 32767);
         const bool s16_out = comp == fmt::kUnet && layer == fmt::unet::tail_base(m.dims) + fmt::unet::kEpsConv;
         return zp8(v[0]) && (s16_out ? range_ok(v[2], v[3], -32768, 32767) && v[1] >= -32768 && v[1] <= 32767
                                      : range_ok(v[2], v[3], -128, 127) && zp8(v[1]));
       }
+      if (s16_unet && comp == fmt::kUnet && layer % 16 == fmt::unet::kFilm) return v[0] == 0 && v[3] == 0 && mult_ok(v[1]) && shift_ok(v[2], 30);
       // film_s16_s8 reads an int16 h without a zero point: the record must say 0.
       if (comp == fmt::kUnet && layer % 16 == fmt::unet::kFilm && int32_t(layer / 16) < m.dims.res_blocks() &&
           fmt::unet::mish_wide(m.dims, int32_t(2 * (layer / 16))) && v[0] != 0)
         return false;
       return zp8(v[0]) && mult_ok(v[1]) && shift_ok(v[2], 30) && zp8(v[3]);
     case fmt::kAddParams:
+      if (s16_unet)
+        return v[0] == 0 && mult_ok(v[1]) && shift_ok(v[2], 30) && v[3] == 0 && mult_ok(v[4]) && shift_ok(v[5], 30) &&
+               v[6] >= 0 && v[6] <= 24 && mult_ok(v[7]) && shift_ok(v[8], 30) && v[9] == 0 &&
+               range_ok(v[10], v[11], -32768, 32767);
       return zp8(v[0]) && mult_ok(v[1]) && shift_ok(v[2], 30) && zp8(v[3]) && mult_ok(v[4]) && shift_ok(v[5], 30) &&
              v[6] >= 0 && v[6] <= 24 && mult_ok(v[7]) && shift_ok(v[8], 30) && zp8(v[9]) &&
              range_ok(v[10], v[11], -128, 127);
     case fmt::kNormParams: {
       const int64_t eps = int64_t((uint64_t(uint32_t(v[2])) << 32) | uint32_t(v[1]));
-      bool s16_out = false;  // an int16 GroupNorm output of the U-Net: zero point 0, int16 range
-      if (comp == fmt::kUnet)
+      bool s16_out = s16_unet;  // an int16 GroupNorm output of the U-Net: zero point 0, int16 range
+      if (s16_unet && v[0] != 0) return false;
+      if (comp == fmt::kUnet && !s16_unet)
         for (int32_t i = 0; i < fmt::unet::norm_chains(m.dims); ++i)
           if (fmt::unet::norm_chain_layer(m.dims, i) == layer) s16_out = fmt::unet::norm_wide(m.dims, i);
       return zp8(v[0]) && eps >= 0 && eps < (int64_t(1) << 48) &&
@@ -206,6 +225,7 @@ bool params_ok(const Model& m, uint32_t id, uint32_t dtype, uint32_t count) {
     }
     case fmt::kScoresParams: return zp8(v[0]) && zp8(v[1]) && mult_ok(v[2]) && shift_ok(v[3], 30) && zp8(v[4]);
     case fmt::kConcatParams:
+      if (s16_unet) return v[0] == 0 && mult_ok(v[1]) && shift_ok(v[2], 30) && v[3] == 0 && mult_ok(v[4]) && shift_ok(v[5], 30) && v[6] == 0;
       return zp8(v[0]) && mult_ok(v[1]) && shift_ok(v[2], 30) && zp8(v[3]) && mult_ok(v[4]) && shift_ok(v[5], 30) &&
              zp8(v[6]);
     case fmt::kHeadParams: return zp8(v[0]);  // head in_zp, override zp_f
@@ -244,6 +264,7 @@ Status model_init(Model* model, const uint8_t* blob, size_t size, uint8_t* arena
   if (le::read_i32(blob + fmt::off::kHeaderBytes) != int32_t(fmt::kHeaderBytes)) return kErrBlobMalformed;
   const fmt::Dims dims = fmt::read_dims(blob);
   if (!fmt::dims_valid(dims)) return kErrBlobMalformed;
+  if (version < 4 && dims.unet_s16 != 0) return kErrBlobMalformed;  // v3 has no int16 U-Net
   int32_t listed = 0;
   fmt::for_each_section(dims, [&listed](uint32_t, uint32_t, uint32_t) { ++listed; });
   if (count != listed) return kErrBlobMalformed;

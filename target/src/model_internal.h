@@ -83,6 +83,9 @@ void norm_layer(const Model& m, uint32_t comp, uint32_t layer, const int8_t* in,
 // The same with an int16 output (group_norm_s8_s16; U-Net norms chosen int16).
 void norm_layer_s16(const Model& m, uint32_t comp, uint32_t layer, const int8_t* in, int32_t len, int32_t channels,
                     int32_t groups, int16_t* out);
+// int16 in and out (group_norm_s16; the int16 U-Net).
+void norm_layer_s16_s16(const Model& m, uint32_t comp, uint32_t layer, const int16_t* in, int32_t len,
+                        int32_t channels, int32_t groups, int16_t* out);
 
 }  // namespace detail
 }  // namespace dpga

@@ -106,9 +106,111 @@ void res_block(const Model& m, const ArenaPlan& plan, int32_t r, int32_t step, c
   else kernels::add_s8(w[0], res, len * out, add_params(m, U, b + fmt::unet::kResAdd), Y);
 }
 
+// ---- the int16 U-Net (Dims::unet_s16): the same graph with every activation int16 (zero point 0)
+
+const int64_t* bias64(const Model& m, uint32_t layer) {
+  return reinterpret_cast<const int64_t*>(section(m, fmt::section_id(U, layer, fmt::kBias)));
+}
+
+void conv16(const Model& m, uint32_t layer, const int16_t* in, int32_t len, int32_t in_c, int32_t out_c, int32_t k,
+            int32_t stride, int32_t pad, int16_t* out) {
+  int32_t zp;
+  const kernels::Requant rq = conv_requant(m, U, layer, &zp);
+  const int32_t out_len = (len + 2 * pad - k) / stride + 1;
+  kernels::conv1d_s16_s16(in, len, in_c, sec_i8(m, U, layer, fmt::kWeights), bias64(m, layer), out_len, out_c, k, stride,
+                          pad, rq, out);
+}
+
+// GroupNorm (conv_out -> tmp) then Mish (tmp -> conv_out) of chain `chain`, int16 throughout.
+void norm_mish16(const Model& m, int32_t chain, int16_t* conv_out, int32_t len, int32_t ch, int16_t* tmp) {
+  const uint32_t norm = fmt::unet::norm_chain_layer(m.dims, chain);
+  norm_layer_s16_s16(m, U, norm, conv_out, len, ch, m.dims.groups, tmp);
+  kernels::lut_s16(tmp, len * ch, reinterpret_cast<const int16_t*>(section(m, fmt::section_id(U, norm + 1, fmt::kTable))),
+                   conv_out);
+}
+
+// res_block on int16 X into Y; w = 4 work buffers.
+void res_block16(const Model& m, const ArenaPlan& plan, int32_t r, int32_t step, const int16_t* X, int16_t* const* w,
+                 int16_t* Y) {
+  const fmt::Dims& d = m.dims;
+  int32_t in, out, len;
+  fmt::unet::res_channels(d, r, &in, &out, &len);
+  const uint32_t b = fmt::unet::res_base(uint32_t(r));
+  const int32_t k = d.kernel_size;
+  conv16(m, b + fmt::unet::kB0Conv, X, len, in, out, k, 1, k / 2, w[0]);
+  norm_mish16(m, 2 * r, w[0], len, out, w[1]);
+  const int32_t* G = arena_i32(m, plan.film) + film_offset(d, r);
+  const int32_t* T = sec_i32(m, U, b + fmt::unet::kFilm, fmt::kTable) + step * 2 * out;
+  const int32_t* M = sec_i32(m, U, b + fmt::unet::kFilm, fmt::kMult);
+  const int32_t* S = sec_i32(m, U, b + fmt::unet::kFilm, fmt::kShift);
+  int32_t* Bc = arena_i32(m, plan.scratch);
+  int16_t* Sc = reinterpret_cast<int16_t*>(Bc + out);
+  for (int32_t c = 0; c < out; ++c) {  // as res_block
+    const int32_t as = fx::saturate_to_int32(int64_t(G[c]) + T[c]);
+    const int32_t ab = fx::saturate_to_int32(int64_t(G[out + c]) + T[out + c]);
+    Sc[c] = fx::saturate_to_int16(kernels::detail::requantize(as, M[c], S[c]));
+    Bc[c] = kernels::detail::requantize(ab, M[out + c], S[out + c]);
+  }
+  const int32_t* fp = sec_i32(m, U, b + fmt::unet::kFilm, fmt::kParams);
+  kernels::film_s16_s16(w[0], len, out, Sc, Bc, fp[1], fp[2], w[2]);
+  conv16(m, b + fmt::unet::kB1Conv, w[2], len, out, out, k, 1, k / 2, w[0]);
+  norm_mish16(m, 2 * r + 1, w[0], len, out, w[1]);
+  const int16_t* res = X;
+  if (in != out) {
+    conv16(m, b + fmt::unet::kResConv, X, len, in, out, 1, 1, 0, w[3]);
+    res = w[3];
+  }
+  kernels::add_s16_s16(w[0], res, len * out, add_params(m, U, b + fmt::unet::kResAdd), Y);
+}
+
+void unet16(const Model& m, const ArenaPlan& plan, int32_t step) {
+  const fmt::Dims& d = m.dims;
+  const int32_t Lv = d.unet_levels, Ta = d.action_horizon;
+  const uint32_t t = fmt::unet::tail_base(d);
+  int16_t* w[6];
+  for (int i = 0; i < 6; ++i) w[i] = arena_i16(m, plan.work[i]);
+  int16_t* skip[fmt::kMaxUnetLevels];
+  int16_t* s = arena_i16(m, plan.skips);
+  for (int32_t l = 0; l < Lv; ++l) {
+    skip[l] = s;
+    s += (Ta >> l) * d.down_dims[l];
+  }
+  int16_t* X = w[4];
+  int16_t* other = w[5];
+  int32_t r = 0;
+  for (int32_t i = 0; i < Lv; ++i) {
+    res_block16(m, plan, r++, step, i == 0 ? arena_i16(m, plan.x) : X, w, other);
+    res_block16(m, plan, r++, step, other, w, skip[i]);
+    if (i < Lv - 1) conv16(m, t + fmt::unet::kDown + uint32_t(i), skip[i], Ta >> i, d.down_dims[i], d.down_dims[i], 3, 2, 1, X);
+    else memcpy(X, skip[i], sizeof(int16_t) * size_t((Ta >> i) * d.down_dims[i]));
+  }
+  res_block16(m, plan, r++, step, X, w, other);
+  res_block16(m, plan, r++, step, other, w, X);
+  for (int32_t j = 0; j + 1 < Lv; ++j) {
+    const int32_t lvl = Lv - 1 - j, len = Ta >> lvl, dd = d.down_dims[lvl], dn = d.down_dims[lvl - 1];
+    const int32_t* cp = sec_i32(m, U, t + fmt::unet::kConcat + uint32_t(j), fmt::kParams);
+    kernels::concat_s16(X, cp[1], cp[2], dd, skip[lvl], cp[4], cp[5], dd, len, other);
+    res_block16(m, plan, r++, step, other, w, X);
+    res_block16(m, plan, r++, step, X, w, other);
+    int32_t zp;
+    const uint32_t up = t + fmt::unet::kUp + uint32_t(j);
+    const kernels::Requant rq = conv_requant(m, U, up, &zp);
+    kernels::conv_transpose1d_s16(other, len, dn, sec_i8(m, U, up, fmt::kWeights), bias64(m, up), 2 * len, dn, 4, 2, 1,
+                                  rq, X);
+  }
+  const int32_t d0 = d.down_dims[0], k = d.kernel_size;
+  conv16(m, t + fmt::unet::kFinalConv, X, Ta, d0, d0, k, 1, k / 2, w[0]);
+  norm_mish16(m, 2 * d.res_blocks(), w[0], Ta, d0, w[1]);
+  conv16(m, t + fmt::unet::kEpsConv, w[0], Ta, d0, d.action_dim, 1, 1, 0, arena_i16(m, plan.eps));
+}
+
 // eps = unet(x, step) into the arena's eps.
 void unet(const Model& m, const ArenaPlan& plan, int32_t step) {
   const fmt::Dims& d = m.dims;
+  if (d.unet_s16) {
+    unet16(m, plan, step);
+    return;
+  }
   const int32_t Lv = d.unet_levels, Ta = d.action_horizon;
   const uint32_t t = fmt::unet::tail_base(d);
   int8_t* w[6];

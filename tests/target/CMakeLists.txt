@@ -30,15 +30,16 @@ if(TARGET target_test_golden)
 endif()
 
 # The same replay for the dp family (format version 2): a tiny random-init dp and mop-point model
-# with golden vectors on synthetic frames (tests/golden/README.md, "dp family").
-foreach(_v dp mop_point)
+# with golden vectors on synthetic frames (tests/golden/README.md, "dp family"), and the tiny dp
+# with the int16 U-Net (format version 4).
+foreach(_v dp mop_point dp_s16)
   dpga_target_test(target_test_golden_${_v} SOURCES test_golden.cpp)
   target_compile_definitions(target_test_golden_${_v} PRIVATE
     DPGA_GOLDEN_MODEL="${DPGA_ROOT}/tests/golden/tiny_${_v}.dpga"
     DPGA_GOLDEN_VECTORS="${DPGA_ROOT}/tests/golden/tiny_${_v}.golden")
 endforeach()
 set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/test_golden.cpp PROPERTIES OBJECT_DEPENDS
-  "${DPGA_GOLDEN_MODEL};${DPGA_GOLDEN_VECTORS};${DPGA_ROOT}/tests/golden/tiny_dp.dpga;${DPGA_ROOT}/tests/golden/tiny_dp.golden;${DPGA_ROOT}/tests/golden/tiny_mop_point.dpga;${DPGA_ROOT}/tests/golden/tiny_mop_point.golden")
+  "${DPGA_GOLDEN_MODEL};${DPGA_GOLDEN_VECTORS};${DPGA_ROOT}/tests/golden/tiny_dp.dpga;${DPGA_ROOT}/tests/golden/tiny_dp.golden;${DPGA_ROOT}/tests/golden/tiny_mop_point.dpga;${DPGA_ROOT}/tests/golden/tiny_mop_point.golden;${DPGA_ROOT}/tests/golden/tiny_dp_s16.dpga;${DPGA_ROOT}/tests/golden/tiny_dp_s16.golden")
 
 # The example firmware is a test too: it must run to the end and print its hash line.
 if(TARGET dpga_example_firmware)

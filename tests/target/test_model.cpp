@@ -98,7 +98,7 @@ void test_loader_statuses() {
   };
   DPGA_CHECK_EQ(edited(fmt::off::kMagic, 0x41475045u, false), kErrBlobBadMagic);
   DPGA_CHECK_EQ(edited(fmt::off::kVersion, fmt::kVersion + 1, false), kErrBlobBadVersion);
-  DPGA_CHECK_EQ(edited(fmt::off::kVersion, fmt::kVersion - 1, false), kErrBlobBadVersion);  // an older blob
+  DPGA_CHECK_EQ(edited(fmt::off::kVersion, fmt::kMinVersion - 1, false), kErrBlobBadVersion);  // an older blob
   DPGA_CHECK_EQ(edited(fmt::off::kVersion, 0, false), kErrBlobBadVersion);
   // A spatial-softmax size in a keypoint model is malformed.
   DPGA_CHECK_EQ(edited(fmt::off::kSpatialKeypoints, 32, true), kErrBlobMalformed);

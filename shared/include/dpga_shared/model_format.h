@@ -17,8 +17,8 @@ namespace dpga {
 namespace fmt {
 
 constexpr uint32_t kMagic = 0x41475044u;  // "DPGA" little-endian
-constexpr uint32_t kVersion = 3;     // 2: dp family (variants 4-6, spatial_keypoints) | per-tensor int16 U-Net; 3: both + DDIM noise S
-constexpr uint32_t kMinVersion = 3;  // older blobs have 4 DDIM coefficients per step: re-quantize them
+constexpr uint32_t kVersion = 4;     // 2: dp family (variants 4-6, spatial_keypoints) | per-tensor int16 U-Net; 3: both + DDIM noise S; 4: + int16 U-Net (unet_s16)
+constexpr uint32_t kMinVersion = 3;  // older blobs have 4 DDIM coefficients per step: re-quantize them; a v3 blob has unet_s16 = 0
 constexpr uint32_t kHeaderBytes = 1024;   // fixed header, section table follows at this offset
 constexpr uint32_t kAlign = 16;           // every section offset is a multiple of 16
 constexpr uint32_t kCrcStart = 16;        // CRC-32 covers bytes [16, blob_bytes)
@@ -66,6 +66,7 @@ constexpr uint32_t kUnetLevels = 112, kDownDims = 116 /* [4] */, kKernelSize = 1
 constexpr uint32_t kStepEmbedDim = 140, kDdimSteps = 144, kTrainSteps = 148, kDdimTimesteps = 152 /* [16] */;
 constexpr uint32_t kSeedStream = 216;   // Philox stream of the initial DDIM noise (see spec)
 constexpr uint32_t kSpatialKeypoints = 220;  // dp family: spatial-softmax channels (0 otherwise; v2)
+constexpr uint32_t kUnetS16 = 224;  // v4: 1 = every U-Net activation is int16 (unet_wide all 0), 0 = int8 + unet_wide
 constexpr uint32_t kTaskName = 256;     // char[32]
 constexpr uint32_t kCameraNames = 288;  // char[4][16]
 constexpr uint32_t kIntrinsics = 352;   // int32[4][4]: fx, fy, cx, cy in Q16 pixels
@@ -89,6 +90,9 @@ struct Dims {
   // the output of norm chain i's GroupNorm, 2i + 1 that of its Mish (unet::norm_chain_layer).
   uint8_t unet_wide[kMaxWideTensors];
   int32_t spatial_keypoints;  // dp family only (0 for the keypoint variants)
+  // 1: the whole U-Net computes on int16 activations (symmetric, zero point 0; int8 weights,
+  // int64 conv bias), model-format.md §3.4 "int16 U-Net"; unet_wide is then all 0.
+  int32_t unet_s16;
   // derived
   int32_t feature_rows() const { return image_height / (4 << (stages - 1)); }
   int32_t feature_cols() const { return image_width / (4 << (stages - 1)); }
@@ -118,6 +122,7 @@ inline Dims read_dims(const uint8_t* h) {
   for (int i = 0; i < kMaxDdimSteps; ++i) d.ddim_timesteps[i] = g(off::kDdimTimesteps + 4 * i);
   for (int i = 0; i < kMaxWideTensors; ++i) d.unet_wide[i] = h[off::kUnetWide + i];
   d.spatial_keypoints = g(off::kSpatialKeypoints);
+  d.unet_s16 = g(off::kUnetS16);
   return d;
 }
 
@@ -137,6 +142,7 @@ inline void write_dims(const Dims& d, uint8_t* h) {
   for (int i = 0; i < kMaxDdimSteps; ++i) s(off::kDdimTimesteps + 4 * i, d.ddim_timesteps[i]);
   for (int i = 0; i < kMaxWideTensors; ++i) h[off::kUnetWide + i] = d.unet_wide[i];
   s(off::kSpatialKeypoints, d.spatial_keypoints);
+  s(off::kUnetS16, d.unet_s16);
 }
 
 // Structural validity of the dimensions (the loader's check before anything else); true = ok.
@@ -178,8 +184,9 @@ inline bool dims_valid(const Dims& d) {
     if (d.ddim_timesteps[i] < 0 || d.ddim_timesteps[i] >= d.train_steps) return false;
   if (d.cond_dim() > 2048) return false;
   if (d.action_dim == d.down_dims[0]) return false;  // the first block's residual must be a conv (int16 input)
-  // int8/int16 flags: 0 or 1 for the model's tensors, 0 beyond them.
-  const int32_t wide_tensors = 2 * (2 * d.res_blocks() + 1);
+  // int8/int16 flags: 0 or 1 for the model's tensors, 0 beyond them; all 0 in an int16 U-Net.
+  if (d.unet_s16 != 0 && d.unet_s16 != 1) return false;
+  const int32_t wide_tensors = d.unet_s16 ? 0 : 2 * (2 * d.res_blocks() + 1);
   for (int i = 0; i < kMaxWideTensors; ++i)
     if (d.unet_wide[i] > (i < wide_tensors ? 1 : 0)) return false;
   return true;
@@ -272,6 +279,7 @@ inline uint32_t norm_chain_layer(const Dims& d, int32_t i) {  // layer number of
 }
 inline bool norm_wide(const Dims& d, int32_t chain) { return d.unet_wide[2 * chain] != 0; }
 inline bool mish_wide(const Dims& d, int32_t chain) { return d.unet_wide[2 * chain + 1] != 0; }
+// (In an int16 U-Net, Dims::unet_s16, every tensor is int16 and these flags are 0.)
 }  // namespace unet
 
 // Global layer numbers (component kGlobal).
@@ -320,7 +328,7 @@ void for_each_section(const Dims& d, Fn&& f) {
   // Mish of U-Net norm chain i: int8 in/out 256 x int8; int8 in, int16 out 256 x int16; int16 in:
   // 513 x int16 (interpolated, docs/fixed-point.md), entries in the output type's range.
   auto mish = [&](uint32_t layer, int32_t chain) {
-    if (unet::norm_wide(d, chain)) f(section_id(kUnet, layer, kTable), kI16, 513u);
+    if (d.unet_s16 || unet::norm_wide(d, chain)) f(section_id(kUnet, layer, kTable), kI16, 513u);
     else if (unet::mish_wide(d, chain)) f(section_id(kUnet, layer, kTable), kI16, 256u);
     else lut8(kUnet, layer);
   };
@@ -407,7 +415,7 @@ void for_each_section(const Dims& d, Fn&& f) {
     int32_t in, out, len;
     unet::res_channels(d, r, &in, &out, &len);
     const uint32_t b = unet::res_base(uint32_t(r));
-    const bool s16_in = (r == 0);  // the first block reads the int16 sample x_t
+    const bool s16_in = (r == 0) || d.unet_s16;  // the first block reads the int16 sample x_t
     conv(kUnet, b + unet::kB0Conv, out, out * k * in, s16_in);
     norm(kUnet, b + unet::kB0Norm, out);
     mish(b + unet::kB0Mish, 2 * r);
@@ -416,7 +424,7 @@ void for_each_section(const Dims& d, Fn&& f) {
     f(section_id(kUnet, b + unet::kFilm, kMult), kI32, uint32_t(2 * out));
     f(section_id(kUnet, b + unet::kFilm, kShift), kI32, uint32_t(2 * out));
     f(section_id(kUnet, b + unet::kFilm, kTable), kI32, uint32_t(d.ddim_steps * 2 * out));
-    conv(kUnet, b + unet::kB1Conv, out, out * k * out, false);
+    conv(kUnet, b + unet::kB1Conv, out, out * k * out, d.unet_s16 != 0);
     norm(kUnet, b + unet::kB1Norm, out);
     mish(b + unet::kB1Mish, 2 * r + 1);
     if (in != out) conv(kUnet, b + unet::kResConv, out, out * in, s16_in);
@@ -424,19 +432,19 @@ void for_each_section(const Dims& d, Fn&& f) {
   }
   const uint32_t t = unet::tail_base(d);
   for (int32_t i = 0; i + 1 < d.unet_levels; ++i)
-    conv(kUnet, t + unet::kDown + uint32_t(i), d.down_dims[i], d.down_dims[i] * 3 * d.down_dims[i], false);
+    conv(kUnet, t + unet::kDown + uint32_t(i), d.down_dims[i], d.down_dims[i] * 3 * d.down_dims[i], d.unet_s16 != 0);
   for (int32_t j = 0; j + 1 < d.unet_levels; ++j) {
     const int32_t dn = d.down_dims[d.unet_levels - 2 - j];
-    conv(kUnet, t + unet::kUp + uint32_t(j), dn, dn * 4 * dn, false);
+    conv(kUnet, t + unet::kUp + uint32_t(j), dn, dn * 4 * dn, d.unet_s16 != 0);
   }
   for (int32_t j = 0; j + 1 < d.unet_levels; ++j)
     f(section_id(kUnet, t + unet::kConcat + uint32_t(j), kParams), kI32, kConcatParams);
   const int32_t d0 = d.down_dims[0];
-  conv(kUnet, t + unet::kFinalConv, d0, d0 * k * d0, false);
+  conv(kUnet, t + unet::kFinalConv, d0, d0 * k * d0, d.unet_s16 != 0);
   norm(kUnet, t + unet::kFinalNorm, d0);
   mish(t + unet::kFinalMish, 2 * R);
   // An int16 final Mish makes the eps conv an int16-input conv (int64 bias).
-  conv(kUnet, t + unet::kEpsConv, d.action_dim, d.action_dim * d0, unet::mish_wide(d, 2 * R));
+  conv(kUnet, t + unet::kEpsConv, d.action_dim, d.action_dim * d0, d.unet_s16 || unet::mish_wide(d, 2 * R));
   // Globals.
   f(section_id(kGlobal, glob::kDdim, kTable), kI64, uint32_t(kDdimCoeffs * d.ddim_steps));
   f(section_id(kGlobal, glob::kNormalizer, kConst), kI32, uint32_t(d.state_dim));
@@ -458,6 +466,7 @@ void for_each_section(const Dims& d, Fn&& f) {
 //   transformer: 10 L E + L F + 3 L^2 (int8 tokens, FFN hidden, one head's scores + Q15 probs)
 //   features:    obs_horizon x cameras x keypoints x (E + 8) (cached encodings of To frames)
 //   U-Net:       3 x 2 Ta Da (x, eps, x0 int16) + sum_l (Ta >> l) d_l (skips) + 6 x max(len x 2 ch)
+//                (skips and the 6 work buffers x 2 in an int16 U-Net, unet_s16)
 //                + 4 x sum_r 2 out_r (FiLM accumulators int32) + 4 x max(len x ch) (conv-transpose
 //                scratch int32) + 4 x Dg (cond)
 // The encoder and the U-Net phases do not overlap in time, but the sum is reserved (simplicity).
@@ -487,7 +496,8 @@ inline uint32_t arena_bytes(const Dims& d) {
     unet::res_channels(d, r, &in, &out, &len);
     film += 2u * uint32_t(out);
   }
-  total += round16(skips) + 6 * round16(widest) + round16(4 * film) + round16(4 * widest) +
+  const uint32_t act = d.unet_s16 ? 2u : 1u;  // bytes per U-Net activation
+  total += round16(act * skips) + 6 * round16(act * widest) + round16(4 * film) + round16(4 * widest) +
            round16(4 * uint32_t(d.cond_dim()));
   return total;
 }

@@ -9,6 +9,7 @@
 #include "dpga_shared/fixed_point.h"
 #include "dot_internal.h"  // DPGA_KERNELS_SIMD32 and the ACLE intrinsics
 #include "norm_internal.h"
+#include "wide.h"  // group_norm_s16
 #include "requant_internal.h"
 
 namespace dpga {
@@ -81,11 +82,13 @@ struct GroupStats {
   int64_t s1, inv;
 };
 
-inline GroupStats group_stats(const int8_t* in, int32_t len, int32_t channels, int32_t c0, int32_t per_group, int32_t zp,
+// `narrow` (int8 input only): |x - zp| <= 383, so n <= 14000 keeps both sums in int32.
+template <typename In>
+inline GroupStats group_stats(const In* in, int32_t len, int32_t channels, int32_t c0, int32_t per_group, int32_t zp,
                        bool narrow, int64_t epsilon_n2) {
   const int64_t n = static_cast<int64_t>(len) * per_group;
   int64_t s1 = 0, s2 = 0;
-  if (narrow && n <= 14000) {  // 14000 * 383^2 < 2^31: both sums exact in int32
+  if (sizeof(In) == 1 && narrow && n <= 14000) {  // 14000 * 383^2 < 2^31: both sums exact in int32
     int32_t a1 = 0, a2 = 0;
     for (int32_t t = 0; t < len; ++t)
       for (int32_t c = c0; c < c0 + per_group; ++c) {
@@ -141,15 +144,16 @@ inline bool norm_fast_scale(const NormParams& p, const Requant& rq, int32_t c, d
 }
 
 // Neither inlined nor cloned: group_norm_s8 and layer_norm_rows_s8's fallback share one copy (flash).
-template <typename Out>
-__attribute__((noinline, noclone)) void group_norm(const int8_t* in, int32_t len, int32_t channels,
+template <typename In, typename Out>
+__attribute__((noinline, noclone)) void group_norm(const In* in, int32_t len, int32_t channels,
                                                    const NormParams& p, const Requant& rq, Out* out) {
   const int32_t per_group = channels / p.groups;
   const int64_t n = static_cast<int64_t>(len) * per_group;
   const int32_t zp = p.in_zero_point;
-  // |x - zp| <= 383 and n < 2^21 keep n (x - zp) - S1 in int32 and inv <= 2^30 always fits, so the
-  // per-element product is one 32 x 32 -> 64 multiply; otherwise the int64 form as specified.
-  const bool narrow = zp >= -255 && zp <= 255 && n < (int64_t{1} << 21);
+  // int8: |x - zp| <= 383 and n < 2^21 keep n (x - zp) - S1 in int32 (int16: zp 0 and n < 2^15)
+  // and inv <= 2^30 always fits, so the per-element product is one 32 x 32 -> 64 multiply;
+  // otherwise the int64 form as specified.
+  const bool narrow = sizeof(In) == 1 ? zp >= -255 && zp <= 255 && n < (int64_t{1} << 21) : zp == 0 && n < (int64_t{1} << 15);
   const int32_t out_zp = rq.out_zero_point, lo = rq.act_min, hi = rq.act_max;
   constexpr int32_t kOutMin = sizeof(Out) == 1 ? -128 : -32768, kOutMax = sizeof(Out) == 1 ? 127 : 32767;
   for (int32_t g = 0; g < p.groups; ++g) {
@@ -161,7 +165,7 @@ __attribute__((noinline, noclone)) void group_norm(const int8_t* in, int32_t len
       const int32_t i = c * rq.channel_stride;
       const detail::Rescale rs = detail::make_rescale(rq.multiplier[i], rq.shift[i]);
       const int32_t gamma = p.gamma[c], beta = p.beta[c];
-      const int8_t* x = in + c;
+      const In* x = in + c;
       Out* o = out + c;
       const int32_t n32 = static_cast<int32_t>(n), s1_32 = static_cast<int32_t>(s1), inv32 = static_cast<int32_t>(inv);
       detail::FastScale f;
@@ -201,12 +205,17 @@ __attribute__((noinline, noclone)) void group_norm(const int8_t* in, int32_t len
 
 void group_norm_s8(const int8_t* in, int32_t len, int32_t channels, const NormParams& p, const Requant& rq,
                    int8_t* out) {
-  group_norm<int8_t>(in, len, channels, p, rq, out);
+  group_norm<int8_t, int8_t>(in, len, channels, p, rq, out);
 }
 
 void group_norm_s8_s16(const int8_t* in, int32_t len, int32_t channels, const NormParams& p, const Requant& rq,
                        int16_t* out) {
-  group_norm<int16_t>(in, len, channels, p, rq, out);
+  group_norm<int8_t, int16_t>(in, len, channels, p, rq, out);
+}
+
+void group_norm_s16(const int16_t* in, int32_t len, int32_t channels, const NormParams& p, const Requant& rq,
+                    int16_t* out) {
+  group_norm<int16_t, int16_t>(in, len, channels, p, rq, out);
 }
 
 void layer_norm_rows_s8(const int8_t* in, int32_t rows, int32_t e, const NormParams& p, const Requant& rq,
@@ -215,7 +224,7 @@ void layer_norm_rows_s8(const int8_t* in, int32_t rows, int32_t e, const NormPar
   const int32_t zp = p.in_zero_point;
   const bool narrow = zp >= -255 && zp <= 255 && e < (1 << 21);  // as group_norm with n = e
   if (!narrow || rows > kMaxRows || p.groups != 1) {
-    for (int32_t r = 0; r < rows; ++r) group_norm<int8_t>(in + r * e, 1, e, p, rq, out + r * e);
+    for (int32_t r = 0; r < rows; ++r) group_norm<int8_t, int8_t>(in + r * e, 1, e, p, rq, out + r * e);
     return;
   }
   int32_t s1[kMaxRows], inv[kMaxRows];  // narrow: |S1| <= 383 e and inv <= 2^30 fit int32

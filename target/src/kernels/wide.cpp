@@ -26,6 +26,19 @@ inline int32_t sat_add32(int32_t a, int32_t b) {
 #endif
 }
 
+// sum x[c] w[c] exactly: int32 partial sums of 512 terms (512 * 32768 * 128 = 2^31 is not
+// reached: |w| <= 127), added in int64.
+inline int64_t dot_s16_s8(const int16_t* x, const int8_t* w, int32_t n) {
+  int64_t acc = 0;
+  for (int32_t c0 = 0; c0 < n; c0 += 512) {
+    const int32_t c1 = n - c0 < 512 ? n : c0 + 512;
+    int32_t part = 0;
+    for (int32_t c = c0; c < c1; ++c) part += x[c] * w[c];
+    acc += part;
+  }
+  return acc;
+}
+
 inline int8_t out8(int32_t requantized, int32_t zp) {
   return fx::saturate_to_int8(sat_add32(requantized, zp));
 }
@@ -83,15 +96,61 @@ void conv1d_s16_s16(const int16_t* in, int32_t in_len, int32_t in_c, const int8_
     for (int32_t oc = 0; oc < out_c; ++oc) {
       int64_t acc = bias != nullptr ? bias[oc] : 0;
       for (int32_t j = j_lo; j < j_hi; ++j) {
-        const int16_t* x = in + (i0 + j) * in_c;
-        const int8_t* w = weights + (oc * k + j) * in_c;
-        int32_t row = 0;  // in_c * 32768 * 127 < 2^31 for in_c <= 512
-        for (int32_t c = 0; c < in_c; ++c) row += x[c] * w[c];
-        acc += row;
+        acc += dot_s16_s8(in + (i0 + j) * in_c, weights + (oc * k + j) * in_c, in_c);
       }
       out[t * out_c + oc] = static_cast<int16_t>(detail::output_stage64(acc, rq, oc));
     }
   }
+}
+
+void film_s16_s16(const int16_t* h, int32_t len, int32_t channels, const int16_t* scale, const int32_t* bias,
+                  int32_t multiplier, int32_t shift, int16_t* out) {
+  const detail::Rescale rs = detail::make_rescale(multiplier, shift);
+  for (int32_t t = 0; t < len; ++t)
+    for (int32_t c = 0; c < channels; ++c) {
+      const int32_t pre = sat_add32(scale[c] * h[t * channels + c], bias[c]);  // as film_s16_s8
+      out[t * channels + c] = fx::saturate_to_int16(detail::rescale(rs, pre));
+    }
+}
+
+void add_s16_s16(const int16_t* in1, const int16_t* in2, int32_t count, const AddParams& p, int16_t* out) {
+  const detail::Rescale r1 = detail::make_rescale(p.multiplier1, p.shift1);
+  const detail::Rescale r2 = detail::make_rescale(p.multiplier2, p.shift2);
+  const detail::Rescale ro = detail::make_rescale(p.out_multiplier, p.out_shift);
+  const int32_t zp1 = p.zero_point1, zp2 = p.zero_point2, left = p.left_shift, zpo = p.out_zero_point;
+  const int32_t lo = p.act_min, hi = p.act_max;
+  for (int32_t i = 0; i < count; ++i) {
+    const int32_t x1 = detail::rescale(r1, detail::saturating_left_shift(in1[i] - zp1, left));
+    const int32_t x2 = detail::rescale(r2, detail::saturating_left_shift(in2[i] - zp2, left));
+    int32_t s = sat_add32(detail::rescale(ro, sat_add32(x1, x2)), zpo);
+    s = s < lo ? lo : (s > hi ? hi : s);
+    out[i] = static_cast<int16_t>(s);
+  }
+}
+
+void concat_s16(const int16_t* a, int32_t m_a, int32_t s_a, int32_t ca, const int16_t* b, int32_t m_b, int32_t s_b,
+                int32_t cb, int32_t len, int16_t* out) {
+  const int32_t c_out = ca + cb;
+  const detail::Rescale ra = detail::make_rescale(m_a, s_a), rb = detail::make_rescale(m_b, s_b);
+  for (int32_t t = 0; t < len; ++t) {
+    for (int32_t c = 0; c < ca; ++c) out[t * c_out + c] = fx::saturate_to_int16(detail::rescale(ra, a[t * ca + c]));
+    for (int32_t c = 0; c < cb; ++c) out[t * c_out + ca + c] = fx::saturate_to_int16(detail::rescale(rb, b[t * cb + c]));
+  }
+}
+
+void conv_transpose1d_s16(const int16_t* in, int32_t in_len, int32_t in_c, const int8_t* weights, const int64_t* bias,
+                          int32_t out_len, int32_t out_c, int32_t k, int32_t stride, int32_t pad, const Requant& rq,
+                          int16_t* out) {
+  for (int32_t t = 0; t < out_len; ++t)
+    for (int32_t oc = 0; oc < out_c; ++oc) {
+      int64_t acc = bias != nullptr ? bias[oc] : 0;
+      for (int32_t j = 0; j < k; ++j) {
+        const int32_t num = t + pad - j;  // = i stride
+        if (num < 0 || num % stride != 0 || num / stride >= in_len) continue;
+        acc += dot_s16_s8(in + (num / stride) * in_c, weights + (oc * k + j) * in_c, in_c);
+      }
+      out[t * out_c + oc] = static_cast<int16_t>(detail::output_stage64(acc, rq, oc));
+    }
 }
 
 }  // namespace kernels

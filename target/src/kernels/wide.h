@@ -30,6 +30,31 @@ void conv1d_s16_s16(const int16_t* in, int32_t in_len, int32_t in_c, const int8_
                     int32_t out_len, int32_t out_c, int32_t k, int32_t stride, int32_t pad, const Requant& rq,
                     int16_t* out);
 
+// ---- the int16 U-Net (fmt::Dims::unet_s16): every activation int16, symmetric (zero point 0) --
+
+// GroupNorm of an int16 input (group_norm_s8's recipe, docs/fixed-point.md, with x' = x): out
+// int16 (clamp act_min..act_max) or int8.
+void group_norm_s16(const int16_t* in, int32_t len, int32_t channels, const NormParams& p, const Requant& rq,
+                    int16_t* out);
+
+// film_s16_s8 with an int16 output: y = clamp(requantize(sat32(Sc h + Bc), mult, shift), -32768, 32767).
+void film_s16_s16(const int16_t* h, int32_t len, int32_t channels, const int16_t* scale, const int32_t* bias,
+                  int32_t multiplier, int32_t shift, int16_t* out);
+
+// add_s8's recipe on two int16 inputs (zero points p.zero_point1 / 2, 0 from the quantizer) with
+// an int16 output clamped to [act_min, act_max].
+void add_s16_s16(const int16_t* in1, const int16_t* in2, int32_t count, const AddParams& p, int16_t* out);
+
+// concat_s8 on int16 rows: out[t][c] = sat16(requantize(a[t][c], m_a, s_a)) for c < ca, then b.
+void concat_s16(const int16_t* a, int32_t m_a, int32_t s_a, int32_t ca, const int16_t* b, int32_t m_b, int32_t s_b,
+                int32_t cb, int32_t len, int16_t* out);
+
+// conv_transpose1d_s8's definition (input i, tap j -> output t = i stride + j - pad) on int16
+// input: int64 accumulators and bias, output stage requantize64 to int16; no scratch.
+void conv_transpose1d_s16(const int16_t* in, int32_t in_len, int32_t in_c, const int8_t* weights, const int64_t* bias,
+                          int32_t out_len, int32_t out_c, int32_t k, int32_t stride, int32_t pad, const Requant& rq,
+                          int16_t* out);
+
 }  // namespace kernels
 }  // namespace dpga
 

@@ -183,5 +183,67 @@ TEST(Wide, LoaderChecksTheInt16Records) {
   EXPECT_THROW(serialize_blob(bad), Error);                // the writer refuses it too
 }
 
+// The int16 U-Net (Dims::unet_s16, docs/quantization.md §1 "int16 U-Net"): bit-exact on the
+// target library against the host reference, and closer to the float model than the int8 U-Net.
+TEST(UnetS16, BitExactOnTheTargetAndCloserToTheFloatModel) {
+  TinyModel t;
+  const fmt::Dims d = dims_of(t.cfg, policy::Variant::kDefault);
+  const std::vector<PolicySample> calib = synthetic_samples(d, 6, 1), held = synthetic_samples(d, 4, 2);
+  WideOptions w;
+  w.unet_s16 = true;
+  const QuantizedModel m16 = quantize_model(t.net, t.sn, t.an, calib, "ring", 100.0, w);
+  ASSERT_EQ(m16.dims.unet_s16, 1);
+  const std::vector<uint8_t> blob = serialize_blob(m16);
+  EXPECT_EQ(le::read_u32(blob.data() + fmt::off::kVersion), 4u);
+  const QuantizedModel back = parse_blob(blob.data(), blob.size());
+  ASSERT_EQ(back.dims.unet_s16, 1);
+  EXPECT_GT(fmt::arena_bytes(back.dims), fmt::arena_bytes(d));  // int16 skips and work buffers
+  for (int si = 0; si < 3; ++si) {
+    const TargetRun tr = run_target(blob, calib[si], 70 + si);
+    ASSERT_EQ(tr.init, kOk);
+    const Reference rr = run_reference(back, calib[si], 70 + si);
+    EXPECT_EQ(tr.eps, rr.eps) << "sample " << si;
+    EXPECT_EQ(tr.actions, rr.actions) << "sample " << si;
+  }
+  const QuantizedModel m8 = quantize_model(t.net, t.sn, t.an, calib, "ring");
+  const QuantReport r8 = compare_float_int(t.net, t.sn, t.an, m8, held, 5);
+  const QuantReport r16 = compare_float_int(t.net, t.sn, t.an, m16, held, 5);
+  std::printf("tiny random model, action RMS: int8 U-Net %.5f, int16 U-Net %.5f; eps step 0 %.5f / %.5f\n",
+              r8.action_rms, r16.action_rms, r8.eps_rms_first, r16.eps_rms_first);
+  EXPECT_LT(r16.action_rms, r8.action_rms);
+  EXPECT_LT(r16.eps_rms_first, r8.eps_rms_first);
+}
+
+// The loader refuses int16-U-Net records its kernels cannot honour (they ignore zero points),
+// a version-3 blob that claims an int16 U-Net, and per-tensor flags next to it.
+TEST(UnetS16, LoaderChecksTheRecords) {
+  TinyModel t;
+  const fmt::Dims d = dims_of(t.cfg, policy::Variant::kDefault);
+  const std::vector<PolicySample> calib = synthetic_samples(d, 2, 1);
+  WideOptions w;
+  w.unet_s16 = true;
+  const QuantizedModel m = quantize_model(t.net, t.sn, t.an, calib, "ring", 100.0, w);
+  ASSERT_EQ(run_target(serialize_blob(m), calib[0], 1).init, kOk);
+  auto init_of = [&](QuantizedModel q) { return run_target(serialize_blob(q), calib[0], 1).init; };
+  const uint32_t b1 = fmt::unet::res_base(1);
+  for (uint32_t layer : {b1 + fmt::unet::kB0Conv, b1 + fmt::unet::kFilm, b1 + fmt::unet::kResAdd,
+                         fmt::unet::tail_base(d) + fmt::unet::kConcat}) {
+    QuantizedModel bad = m;
+    bad.at(fmt::section_id(fmt::kUnet, layer, fmt::kParams))[0] = 3;  // a zero point
+    EXPECT_EQ(init_of(bad), kErrBlobMalformed) << section_name(fmt::section_id(fmt::kUnet, layer, 0));
+  }
+  QuantizedModel bad = m;
+  bad.dims.unet_wide[0] = 1;
+  EXPECT_THROW(serialize_blob(bad), Error);
+  std::vector<uint8_t> v3 = serialize_blob(m);
+  le::write_u32(v3.data() + fmt::off::kVersion, 3);
+  le::write_u32(v3.data() + fmt::off::kCrc, crc32(v3.data() + fmt::kCrcStart, v3.size() - fmt::kCrcStart));
+  Aligned b(v3.size());
+  std::memcpy(b.p, v3.data(), v3.size());
+  Aligned a(model_arena_size(b.p, v3.size()));
+  Model model;
+  EXPECT_EQ(model_init(&model, b.p, v3.size(), a.p, model_arena_size(b.p, v3.size())), kErrBlobMalformed);
+}
+
 }  // namespace
 }  // namespace dpga::quant
