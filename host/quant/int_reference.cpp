@@ -163,8 +163,9 @@ class Graph {
 
   // group_norm_s8 (Out int8) / group_norm_s8_s16 (Out int16) over [len][C] in `groups` groups of
   // channels (fixed-point.md §7); the record's act_min / act_max are within Out.
-  template <typename Out = int8_t>
-  std::vector<Out> norm(const std::vector<int8_t>& x, int len, int C, int groups, uint32_t comp,
+  // In int16: group_norm_s16 of the int16 U-Net (same recipe, zero point 0).
+  template <typename Out = int8_t, typename In = int8_t>
+  std::vector<Out> norm(const std::vector<In>& x, int len, int C, int groups, uint32_t comp,
                         uint32_t layer) const {
     const Vec& p = sec(comp, layer, fmt::kParams);
     const Vec& gamma = sec(comp, layer, fmt::kGamma);
@@ -719,37 +720,15 @@ std::vector<int16_t> IntReference::unet_s16(const std::vector<int16_t>& x, int k
     return y;
   };
   // GroupNorm (fixed-point.md "Normalisation", x' = x - zp with zp 0) then the 513-entry Mish.
+  // GroupNorm (Graph::norm with int16 in and out) then the 513-entry Mish, interpolated.
+  const Graph g(m_);
   auto norm_mish = [&](const V16& h, int len, int C, int chain) {
     const uint32_t layer = u::norm_chain_layer(d, chain);
-    const Vec& p = S(layer, fmt::kParams);
-    const Vec &gamma = S(layer, fmt::kGamma), &beta = S(layer, fmt::kBias), &m = S(layer, fmt::kMult), &sh = S(layer, fmt::kShift);
     const Vec& t = S(layer + 1, fmt::kTable);
-    const int64_t eps = static_cast<int64_t>((static_cast<uint64_t>(static_cast<uint32_t>(p[2])) << 32) | static_cast<uint32_t>(p[1]));
-    const int cg = C / d.groups;
-    const int64_t n = int64_t{len} * cg;
-    V16 y(h.size());
-    for (int g = 0; g < d.groups; ++g) {
-      int64_t s1 = 0, s2 = 0;
-      for (int tt = 0; tt < len; ++tt)
-        for (int c = g * cg; c < (g + 1) * cg; ++c) {
-          const int64_t v = h[static_cast<size_t>(tt) * C + c] - p[0];
-          s1 += v;
-          s2 += v * v;
-        }
-      const int64_t Vv = std::max<int64_t>(1, n * s2 - s1 * s1 + eps);
-      int q = 30;
-      while (q > 0 && (static_cast<unsigned __int128>(Vv) << (2 * q)) >= (static_cast<unsigned __int128>(1) << 62)) --q;
-      const uint64_t r = fx::isqrt_u64(static_cast<uint64_t>(Vv) << (2 * q));
-      const uint64_t inv = ((uint64_t{1} << (30 + q)) + r / 2) / r;
-      for (int tt = 0; tt < len; ++tt)
-        for (int c = g * cg; c < (g + 1) * cg; ++c) {
-          const size_t i = static_cast<size_t>(tt) * C + c;
-          const int64_t z = sat16(sat32(rounding_divide_by_pot64((n * (h[i] - p[0]) - s1) * static_cast<int64_t>(inv), 19)));
-          const int32_t a = sat32(z * gamma[c] + beta[c]);
-          const int64_t zn = std::clamp<int64_t>(int64_t{rq(a, m[c], sh[c])} + p[3], p[4], p[5]);
-          const int64_t uu = zn + 32768, seg = uu / 128, f = uu % 128;
-          y[i] = sat16(t[seg] + rounding_divide_by_pot64((t[seg + 1] - t[seg]) * f, 7));
-        }
+    V16 y = g.norm<int16_t, int16_t>(h, len, C, d.groups, kUnet, layer);
+    for (int16_t& z : y) {
+      const int64_t uu = int64_t{z} + 32768, seg = uu / 128, f = uu % 128;
+      z = sat16(t[seg] + rounding_divide_by_pot64((t[seg + 1] - t[seg]) * f, 7));
     }
     return y;
   };

@@ -33,6 +33,15 @@ void conv1d_s16_layer(const Model& m, uint32_t layer, const int16_t* in, int32_t
   kernels::conv1d_s16_s8(in, len, in_c, sec_i8(m, U, layer, fmt::kWeights), bias, len, out_c, k, 1, k / 2, rq, out);
 }
 
+// The skip of level l ([Ta >> l][d_l]) after those of the levels above it.
+template <typename T>
+void skip_buffers(const Model& m, T* base, T** skip) {
+  for (int32_t l = 0; l < m.dims.unet_levels; ++l) {
+    skip[l] = base;
+    base += (m.dims.action_horizon >> l) * m.dims.down_dims[l];
+  }
+}
+
 // FiLM accumulator offsets: block r's 2 out int32 start at sum_{r' < r} 2 out_r'.
 int32_t film_offset(const fmt::Dims& d, int32_t r) {
   int32_t o = 0;
@@ -170,11 +179,7 @@ void unet16(const Model& m, const ArenaPlan& plan, int32_t step) {
   int16_t* w[6];
   for (int i = 0; i < 6; ++i) w[i] = arena_i16(m, plan.work[i]);
   int16_t* skip[fmt::kMaxUnetLevels];
-  int16_t* s = arena_i16(m, plan.skips);
-  for (int32_t l = 0; l < Lv; ++l) {
-    skip[l] = s;
-    s += (Ta >> l) * d.down_dims[l];
-  }
+  skip_buffers(m, arena_i16(m, plan.skips), skip);
   int16_t* X = w[4];
   int16_t* other = w[5];
   int32_t r = 0;
@@ -216,11 +221,7 @@ void unet(const Model& m, const ArenaPlan& plan, int32_t step) {
   int8_t* w[6];
   for (int i = 0; i < 6; ++i) w[i] = arena_i8(m, plan.work[i]);
   int8_t* skip[fmt::kMaxUnetLevels];
-  int8_t* s = arena_i8(m, plan.skips);
-  for (int32_t l = 0; l < Lv; ++l) {
-    skip[l] = s;
-    s += (Ta >> l) * d.down_dims[l];
-  }
+  skip_buffers(m, arena_i8(m, plan.skips), skip);
   const int16_t* x16 = arena_i16(m, plan.x);
   int8_t* X = w[4];  // current activation; w[5] is the other half of the ping-pong
   int8_t* other = w[5];
