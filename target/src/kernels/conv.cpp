@@ -6,6 +6,7 @@
 
 #include "dpga/dpga.h"
 #include "dot_internal.h"
+#include "wide.h"  // conv1d_s16_s16
 #include "requant_internal.h"
 
 namespace dpga {
@@ -665,52 +666,36 @@ void conv1d_s8_s16(const int8_t* in, int32_t in_zero_point, int32_t in_len, int3
   }
 }
 
-void conv1d_s16_s8(const int16_t* in, int32_t in_len, int32_t in_c, const int8_t* weights, const int64_t* bias,
-                   int32_t out_len, int32_t out_c, int32_t k, int32_t stride, int32_t pad, const Requant& rq,
-                   int8_t* out) {
+namespace {
+// conv1d of int16 activations (zero point 0): the valid taps of an output are one contiguous run
+// in x and in the weights, summed exactly (detail::dot_s16_s8); int64 bias, requantize64.
+template <typename Out>
+void conv1d_s16(const int16_t* in, int32_t in_len, int32_t in_c, const int8_t* weights, const int64_t* bias,
+                int32_t out_len, int32_t out_c, int32_t k, int32_t stride, int32_t pad, const Requant& rq, Out* out) {
   for (int32_t t = 0; t < out_len; ++t) {
     const int32_t i0 = t * stride - pad;
     const int32_t j_lo = i0 < 0 ? -i0 : 0;
     const int32_t j_hi = i0 + k > in_len ? in_len - i0 : k;
+    const int32_t seg = (j_hi - j_lo) * in_c;
     for (int32_t oc = 0; oc < out_c; ++oc) {
       int64_t acc = bias != nullptr ? bias[oc] : 0;
-#if defined(DPGA_KERNELS_SIMD32)
-      // Arm DSP path: the valid taps are one contiguous run in x and in the weights; with at most
-      // 511 of them every partial sum is below 511 * 2^22 < 2^31, so one int32 sum equals the
-      // per-row int32 sums added in int64. Four taps: x pairs re-paired (x0, x2), (x1, x3) to
-      // meet SXTB16's weight pairs, two SMLAD.
-      if (k * in_c <= 511) {
-        const int32_t seg = (j_hi - j_lo) * in_c;
-        if (seg > 0) {
-          const int16_t* x = in + (i0 + j_lo) * in_c;
-          const int8_t* w = weights + (oc * k + j_lo) * in_c;
-          int32_t sum = 0, i = 0;
-          for (; i + 4 <= seg; i += 4) {
-            uint32_t x01, x23, wv;
-            memcpy(&x01, x + i, 4);
-            memcpy(&x23, x + i + 2, 4);
-            memcpy(&wv, w + i, 4);
-            const uint32_t x02 = (x01 & 0xFFFFu) | (x23 << 16), x13 = (x01 >> 16) | (x23 & 0xFFFF0000u);
-            sum = __smlad(x02, __sxtb16(wv), sum);
-            sum = __smlad(x13, detail::sxtb16_ror8(wv), sum);
-          }
-          for (; i < seg; ++i) sum += x[i] * w[i];
-          acc += sum;
-        }
-        out[t * out_c + oc] = static_cast<int8_t>(detail::output_stage64(acc, rq, oc));
-        continue;
-      }
-#endif
-      for (int32_t j = j_lo; j < j_hi; ++j) {
-        const int16_t* x = in + (i0 + j) * in_c;
-        const int8_t* w = weights + (oc * k + j) * in_c;
-        int32_t row = 0;  // in_c * 32767 * 127 < 2^31 for in_c <= 512
-        for (int32_t c = 0; c < in_c; ++c) row += x[c] * w[c];
-        acc += row;
-      }
-      out[t * out_c + oc] = static_cast<int8_t>(detail::output_stage64(acc, rq, oc));
+      if (seg > 0) acc += detail::dot_s16_s8(in + (i0 + j_lo) * in_c, weights + (oc * k + j_lo) * in_c, seg);
+      out[t * out_c + oc] = static_cast<Out>(detail::output_stage64(acc, rq, oc));
     }
   }
+}
+}  // namespace
+
+void conv1d_s16_s8(const int16_t* in, int32_t in_len, int32_t in_c, const int8_t* weights, const int64_t* bias,
+                   int32_t out_len, int32_t out_c, int32_t k, int32_t stride, int32_t pad, const Requant& rq,
+                   int8_t* out) {
+  conv1d_s16<int8_t>(in, in_len, in_c, weights, bias, out_len, out_c, k, stride, pad, rq, out);
+}
+
+void conv1d_s16_s16(const int16_t* in, int32_t in_len, int32_t in_c, const int8_t* weights, const int64_t* bias,
+                    int32_t out_len, int32_t out_c, int32_t k, int32_t stride, int32_t pad, const Requant& rq,
+                    int16_t* out) {
+  conv1d_s16<int16_t>(in, in_len, in_c, weights, bias, out_len, out_c, k, stride, pad, rq, out);
 }
 
 void conv_transpose1d_s8(const int8_t* in, int32_t in_zero_point, int32_t in_len, int32_t in_c,

@@ -147,6 +147,31 @@ inline void dot6x1_groups(const uint32_t* ab, int32_t groups, const int8_t* w, i
 #undef DPGA_KERNELS_DOT6X1_OPERANDS
 #endif
 
+// sum x[i] w[i] over n terms, int16 activations x int8 weights, exact in int64: int32 partial
+// sums of at most 508 terms (508 * 2^15 * 128 < 2^31) added in int64. On Arm each 4 terms are the
+// x pairs re-paired (x0, x2), (x1, x3) to meet SXTB16's weight pairs, two SMLAD.
+inline int64_t dot_s16_s8(const int16_t* x, const int8_t* w, int32_t n) {
+  int64_t acc = 0;
+  for (int32_t c0 = 0; c0 < n; c0 += 508) {
+    const int32_t c1 = n - c0 < 508 ? n : c0 + 508;
+    int32_t part = 0, i = c0;
+#if defined(DPGA_KERNELS_SIMD32)
+    for (; i + 4 <= c1; i += 4) {
+      uint32_t x01, x23, wv;
+      memcpy(&x01, x + i, 4);
+      memcpy(&x23, x + i + 2, 4);
+      memcpy(&wv, w + i, 4);
+      const uint32_t x02 = (x01 & 0xFFFFu) | (x23 << 16), x13 = (x01 >> 16) | (x23 & 0xFFFF0000u);
+      part = __smlad(x02, __sxtb16(wv), part);
+      part = __smlad(x13, sxtb16_ror8(wv), part);
+    }
+#endif
+    for (; i < c1; ++i) part += x[i] * w[i];
+    acc += part;
+  }
+  return acc;
+}
+
 }  // namespace detail
 }  // namespace kernels
 }  // namespace dpga

@@ -4,6 +4,7 @@
 #include "wide.h"
 
 #include "dpga_shared/fixed_point.h"
+#include "dot_internal.h"  // dot_s16_s8
 #include "requant_internal.h"
 
 namespace dpga {
@@ -24,19 +25,6 @@ inline int32_t sat_add32(int32_t a, int32_t b) {
 #else
   return fx::saturate_to_int32(static_cast<int64_t>(a) + b);
 #endif
-}
-
-// sum x[c] w[c] exactly: int32 partial sums of 512 terms (512 * 32768 * 128 = 2^31 is not
-// reached: |w| <= 127), added in int64.
-inline int64_t dot_s16_s8(const int16_t* x, const int8_t* w, int32_t n) {
-  int64_t acc = 0;
-  for (int32_t c0 = 0; c0 < n; c0 += 512) {
-    const int32_t c1 = n - c0 < 512 ? n : c0 + 512;
-    int32_t part = 0;
-    for (int32_t c = c0; c < c1; ++c) part += x[c] * w[c];
-    acc += part;
-  }
-  return acc;
 }
 
 inline int8_t out8(int32_t requantized, int32_t zp) {
@@ -86,23 +74,6 @@ void add_s16_s8(const int16_t* in1, const int8_t* in2, int32_t count, const AddP
   }
 }
 
-void conv1d_s16_s16(const int16_t* in, int32_t in_len, int32_t in_c, const int8_t* weights, const int64_t* bias,
-                    int32_t out_len, int32_t out_c, int32_t k, int32_t stride, int32_t pad, const Requant& rq,
-                    int16_t* out) {
-  for (int32_t t = 0; t < out_len; ++t) {
-    const int32_t i0 = t * stride - pad;
-    const int32_t j_lo = i0 < 0 ? -i0 : 0;
-    const int32_t j_hi = i0 + k > in_len ? in_len - i0 : k;
-    for (int32_t oc = 0; oc < out_c; ++oc) {
-      int64_t acc = bias != nullptr ? bias[oc] : 0;
-      for (int32_t j = j_lo; j < j_hi; ++j) {
-        acc += dot_s16_s8(in + (i0 + j) * in_c, weights + (oc * k + j) * in_c, in_c);
-      }
-      out[t * out_c + oc] = static_cast<int16_t>(detail::output_stage64(acc, rq, oc));
-    }
-  }
-}
-
 void film_s16_s16(const int16_t* h, int32_t len, int32_t channels, const int16_t* scale, const int32_t* bias,
                   int32_t multiplier, int32_t shift, int16_t* out) {
   const detail::Rescale rs = detail::make_rescale(multiplier, shift);
@@ -147,7 +118,7 @@ void conv_transpose1d_s16(const int16_t* in, int32_t in_len, int32_t in_c, const
       for (int32_t j = 0; j < k; ++j) {
         const int32_t num = t + pad - j;  // = i stride
         if (num < 0 || num % stride != 0 || num / stride >= in_len) continue;
-        acc += dot_s16_s8(in + (num / stride) * in_c, weights + (oc * k + j) * in_c, in_c);
+        acc += detail::dot_s16_s8(in + (num / stride) * in_c, weights + (oc * k + j) * in_c, in_c);
       }
       out[t * out_c + oc] = static_cast<int16_t>(detail::output_stage64(acc, rq, oc));
     }
