@@ -53,6 +53,28 @@ int32_t film_offset(const fmt::Dims& d, int32_t r) {
   return o;
 }
 
+// FiLM of residual block r at DDIM step `step`: a = sat32(G + T[step]) per channel, scale
+// Sc = sat16(requantize(a)) (int16) and bias Bc = requantize(a) (int32), in the arena's scratch.
+void film_coefficients(const Model& m, const ArenaPlan& plan, int32_t r, int32_t step, int16_t** scale, int32_t** bias) {
+  int32_t in, out, len;
+  fmt::unet::res_channels(m.dims, r, &in, &out, &len);
+  const uint32_t b = fmt::unet::res_base(uint32_t(r));
+  const int32_t* G = arena_i32(m, plan.film) + film_offset(m.dims, r);
+  const int32_t* T = sec_i32(m, U, b + fmt::unet::kFilm, fmt::kTable) + step * 2 * out;
+  const int32_t* M = sec_i32(m, U, b + fmt::unet::kFilm, fmt::kMult);
+  const int32_t* S = sec_i32(m, U, b + fmt::unet::kFilm, fmt::kShift);
+  int32_t* Bc = arena_i32(m, plan.scratch);
+  int16_t* Sc = reinterpret_cast<int16_t*>(Bc + out);
+  for (int32_t c = 0; c < out; ++c) {
+    const int32_t as = fx::saturate_to_int32(int64_t(G[c]) + T[c]);
+    const int32_t ab = fx::saturate_to_int32(int64_t(G[out + c]) + T[out + c]);
+    Sc[c] = fx::saturate_to_int16(kernels::detail::requantize(as, M[c], S[c]));  // == fx::requantize
+    Bc[c] = kernels::detail::requantize(ab, M[out + c], S[out + c]);
+  }
+  *scale = Sc;
+  *bias = Bc;
+}
+
 // Norm chain `chain` after its conv: GroupNorm then Mish, each output int8 or int16 as the blob
 // says (model-format.md §3.4). The GroupNorm output goes to tmp, the Mish output (int8 or int16
 // by mish_wide) to out, which may be conv_out (dead once normalised) but not tmp.
@@ -85,19 +107,9 @@ void res_block(const Model& m, const ArenaPlan& plan, int32_t r, int32_t step, c
   if (r == 0) conv1d_s16_layer(m, b + fmt::unet::kB0Conv, X16, len, in, out, k, w[0]);
   else conv1d_layer(m, b + fmt::unet::kB0Conv, X, len, in, out, k, 1, k / 2, w[0]);
   norm_mish(m, 2 * r, w[0], len, out, w[1], w[0]);
-  // FiLM: a = sat32(G + T[step]); scale Sc (int16), bias Bc (int32).
-  const int32_t* G = arena_i32(m, plan.film) + film_offset(d, r);
-  const int32_t* T = sec_i32(m, U, b + fmt::unet::kFilm, fmt::kTable) + step * 2 * out;
-  const int32_t* M = sec_i32(m, U, b + fmt::unet::kFilm, fmt::kMult);
-  const int32_t* S = sec_i32(m, U, b + fmt::unet::kFilm, fmt::kShift);
-  int32_t* Bc = arena_i32(m, plan.scratch);
-  int16_t* Sc = reinterpret_cast<int16_t*>(Bc + out);
-  for (int32_t c = 0; c < out; ++c) {
-    const int32_t as = fx::saturate_to_int32(int64_t(G[c]) + T[c]);
-    const int32_t ab = fx::saturate_to_int32(int64_t(G[out + c]) + T[out + c]);
-    Sc[c] = fx::saturate_to_int16(kernels::detail::requantize(as, M[c], S[c]));  // == fx::requantize
-    Bc[c] = kernels::detail::requantize(ab, M[out + c], S[out + c]);
-  }
+  int16_t* Sc;
+  int32_t* Bc;
+  film_coefficients(m, plan, r, step, &Sc, &Bc);
   const int32_t* fp = sec_i32(m, U, b + fmt::unet::kFilm, fmt::kParams);
   if (fmt::unet::mish_wide(d, 2 * r))
     kernels::film_s16_s8(reinterpret_cast<const int16_t*>(w[0]), len, out, Sc, Bc, fp[1], fp[2], fp[3], w[2]);
@@ -148,18 +160,9 @@ void res_block16(const Model& m, const ArenaPlan& plan, int32_t r, int32_t step,
   const int32_t k = d.kernel_size;
   conv16(m, b + fmt::unet::kB0Conv, X, len, in, out, k, 1, k / 2, w[0]);
   norm_mish16(m, 2 * r, w[0], len, out, w[1]);
-  const int32_t* G = arena_i32(m, plan.film) + film_offset(d, r);
-  const int32_t* T = sec_i32(m, U, b + fmt::unet::kFilm, fmt::kTable) + step * 2 * out;
-  const int32_t* M = sec_i32(m, U, b + fmt::unet::kFilm, fmt::kMult);
-  const int32_t* S = sec_i32(m, U, b + fmt::unet::kFilm, fmt::kShift);
-  int32_t* Bc = arena_i32(m, plan.scratch);
-  int16_t* Sc = reinterpret_cast<int16_t*>(Bc + out);
-  for (int32_t c = 0; c < out; ++c) {  // as res_block
-    const int32_t as = fx::saturate_to_int32(int64_t(G[c]) + T[c]);
-    const int32_t ab = fx::saturate_to_int32(int64_t(G[out + c]) + T[out + c]);
-    Sc[c] = fx::saturate_to_int16(kernels::detail::requantize(as, M[c], S[c]));
-    Bc[c] = kernels::detail::requantize(ab, M[out + c], S[out + c]);
-  }
+  int16_t* Sc;
+  int32_t* Bc;
+  film_coefficients(m, plan, r, step, &Sc, &Bc);
   const int32_t* fp = sec_i32(m, U, b + fmt::unet::kFilm, fmt::kParams);
   kernels::film_s16_s16(w[0], len, out, Sc, Bc, fp[1], fp[2], w[2]);
   conv16(m, b + fmt::unet::kB1Conv, w[2], len, out, out, k, 1, k / 2, w[0]);
