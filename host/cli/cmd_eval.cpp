@@ -75,10 +75,12 @@ eval::Click parse_click(const std::string& s, const std::vector<std::string>& na
 void write_reports(const std::vector<eval::CsvRow>& rows, const std::string& task, bool write_csv) {
   const std::vector<eval::TableRow> table = eval::summarize(rows);
   const std::string md = eval::format_table(table, task);
+  const std::string diag = eval::format_diagnostics(rows);
   if (!args.out.empty()) {
     fs::create_directories(args.out);
     if (write_csv) write_file_atomically(args.out + "/rollouts.csv", eval::format_csv(rows));
     write_file_atomically(args.out + "/table.md", md);
+    if (!diag.empty()) write_file_atomically(args.out + "/diagnostics.md", diag);
     eval::write_chart(args.out + "/success.png", table, task);
   }
   if (args.json) {
@@ -95,6 +97,7 @@ void write_reports(const std::vector<eval::CsvRow>& rows, const std::string& tas
     std::printf("%s\n", nlohmann::json{{"task", task}, {"rows", j}, {"out", args.out}}.dump(2).c_str());
   } else {
     std::printf("%s", md.c_str());
+    if (!diag.empty()) std::printf("\n%s", diag.c_str());
   }
 }
 

@@ -16,9 +16,20 @@ namespace dpga::eval {
 const std::vector<std::string> kTableConditions = {"id", "pos-ood", "app-ood", "pos-app-ood"};
 
 namespace {
-const char* kHeader =
+const char* kHeaderV1 =
     "label,model,kind,variant,training_seed,task,condition,world_idx,rollout,correction,success,steps,"
     "lost_track_frames,wall_s";
+const char* kHeader =
+    "label,model,kind,variant,training_seed,task,condition,world_idx,rollout,correction,success,steps,"
+    "lost_track_frames,subgoal,kp_err0_px,kp_err_px,track_err_px,wall_s";
+
+std::string px_field(double v) {
+  if (std::isnan(v)) return "";
+  char b[32];
+  std::snprintf(b, sizeof b, "%.3f", v);
+  return b;
+}
+double parse_px(const std::string& f) { return f.empty() ? NAN : std::stod(f); }
 
 std::vector<std::string> split(const std::string& s, char sep) {
   std::vector<std::string> out;
@@ -60,6 +71,11 @@ std::vector<CsvRow> to_rows(const std::vector<RolloutResult>& results, const std
     c.steps = r.steps;
     c.lost_track_frames = r.lost_track_frames;
     c.success = r.success;
+    c.diagnostics = true;
+    c.subgoal = r.subgoal;
+    c.kp_err0_px = r.kp_err0_px;
+    c.kp_err_px = r.kp_err_px;
+    c.track_err_px = r.track_err_px;
     c.wall_s = r.wall_s;
     rows.push_back(c);
   }
@@ -74,7 +90,9 @@ std::string format_csv(const std::vector<CsvRow>& rows) {
     std::snprintf(wall, sizeof wall, "%.3f", r.wall_s);
     o << clean(r.label) << ',' << clean(r.model) << ',' << r.kind << ',' << r.variant << ',' << r.training_seed << ','
       << r.task << ',' << r.condition << ',' << r.world_idx << ',' << r.rollout << ',' << r.correction << ','
-      << (r.success ? 1 : 0) << ',' << r.steps << ',' << r.lost_track_frames << ',' << wall << "\n";
+      << (r.success ? 1 : 0) << ',' << r.steps << ',' << r.lost_track_frames << ',' << (r.subgoal ? 1 : 0) << ','
+      << px_field(r.kp_err0_px) << ',' << px_field(r.kp_err_px) << ',' << px_field(r.track_err_px) << ',' << wall
+      << "\n";
   }
   return o.str();
 }
@@ -82,14 +100,17 @@ std::string format_csv(const std::vector<CsvRow>& rows) {
 std::vector<CsvRow> parse_csv(const std::string& text, const std::string& origin) {
   std::istringstream in(text);
   std::string line;
-  require(static_cast<bool>(std::getline(in, line)) && line == kHeader, origin + ": not a dpga eval CSV (header)");
+  require(static_cast<bool>(std::getline(in, line)) && (line == kHeader || line == kHeaderV1),
+          origin + ": not a dpga eval CSV (header)");
+  const size_t fields = line == kHeader ? 18 : 14;
   std::vector<CsvRow> rows;
   int n = 1;
   while (std::getline(in, line)) {
     ++n;
     if (line.empty()) continue;
     const auto f = split(line, ',');
-    require(f.size() == 14, origin + ":" + std::to_string(n) + ": expected 14 fields, got " + std::to_string(f.size()));
+    require(f.size() == fields, origin + ":" + std::to_string(n) + ": expected " + std::to_string(fields) +
+                                    " fields, got " + std::to_string(f.size()));
     CsvRow r;
     try {
       r.label = f[0];
@@ -105,7 +126,14 @@ std::vector<CsvRow> parse_csv(const std::string& text, const std::string& origin
       r.success = std::stoi(f[10]) != 0;
       r.steps = std::stoi(f[11]);
       r.lost_track_frames = std::stoi(f[12]);
-      r.wall_s = std::stod(f[13]);
+      if (fields == 18) {
+        r.diagnostics = true;
+        r.subgoal = std::stoi(f[13]) != 0;
+        r.kp_err0_px = parse_px(f[14]);
+        r.kp_err_px = parse_px(f[15]);
+        r.track_err_px = parse_px(f[16]);
+      }
+      r.wall_s = std::stod(f[fields - 1]);
     } catch (const std::exception&) {
       throw Error(origin + ":" + std::to_string(n) + ": malformed number");
     }
@@ -198,6 +226,46 @@ std::string format_table(const std::vector<TableRow>& table, const std::string& 
     }
     o << "\n";
   }
+  return o.str();
+}
+
+std::string format_diagnostics(const std::vector<CsvRow>& rows) {
+  struct Cell {
+    int n = 0, subgoal = 0, n0 = 0, n1 = 0, nt = 0;
+    double e0 = 0, e1 = 0, et = 0;
+  };
+  std::vector<std::string> keys;  // first-appearance order of the table rows
+  std::map<std::string, std::map<std::string, Cell>> cells;
+  for (const CsvRow& r : rows) {
+    if (!r.diagnostics) continue;
+    const std::string key = "| " + r.label + " | " + r.variant + " | " + r.kind + " | " + r.correction + " |";
+    if (!cells.count(key)) keys.push_back(key);
+    Cell& c = cells[key][r.condition];
+    ++c.n;
+    c.subgoal += r.subgoal ? 1 : 0;
+    if (!std::isnan(r.kp_err0_px)) c.e0 += r.kp_err0_px, ++c.n0;
+    if (!std::isnan(r.kp_err_px)) c.e1 += r.kp_err_px, ++c.n1;
+    if (!std::isnan(r.track_err_px)) c.et += r.track_err_px, ++c.nt;
+  }
+  if (keys.empty()) return "";
+  auto mean = [](double sum, int n) { return n ? px_field(sum / n) : std::string("-"); };
+  std::ostringstream o;
+  o << "Diagnostics (per rollout, averaged): subgoal = the task's first stage reached (object lifted / "
+       "particles scooped); keypoint error = the model's own prediction vs the projected truth, at the first "
+       "frame and over the rollout; override error = the clicked / tracked keypoints vs the truth.\n\n";
+  o << "| Policy | Variant | Model | Correction | Condition | n | subgoal % | kp err frame 0 px | kp err px | "
+       "override err px |\n";
+  o << "|---|---|---|---|---|---|---|---|---|---|\n";
+  for (const std::string& key : keys)
+    for (const std::string& cond : kTableConditions) {
+      auto it = cells[key].find(cond);
+      if (it == cells[key].end()) continue;
+      const Cell& c = it->second;
+      char sub[32];
+      std::snprintf(sub, sizeof sub, "%.1f", 100.0 * c.subgoal / c.n);
+      o << key << ' ' << cond << " | " << c.n << " | " << sub << " | " << mean(c.e0, c.n0) << " | " << mean(c.e1, c.n1)
+        << " | " << mean(c.et, c.nt) << " |\n";
+    }
   return o.str();
 }
 

@@ -3,6 +3,7 @@
 // policy / variant / correction, columns ID, Pos-OOD, App-OOD, Pos+App-OOD as mean +- std of the
 // success rate over training seeds), and a PNG bar chart. `dpga eval --report` rebuilds the table
 // from CSVs, so long runs can be merged.
+#include <cmath>
 #include <string>
 #include <vector>
 
@@ -17,13 +18,18 @@ struct CsvRow {
   uint64_t training_seed = 0;
   int world_idx = 0, rollout = 0, steps = 0, lost_track_frames = 0;
   bool success = false;
+  bool diagnostics = false;                                    // the columns below were recorded
+  bool subgoal = false;                                        // diagnostics (RolloutResult)
+  double kp_err0_px = NAN, kp_err_px = NAN, track_err_px = NAN;  // NaN = not applicable / not recorded
   double wall_s = 0;
 };
 
 std::vector<CsvRow> to_rows(const std::vector<RolloutResult>& results, const std::string& label);
 // Columns: label,model,kind,variant,training_seed,task,condition,world_idx,rollout,correction,
-// success,steps,lost_track_frames,wall_s (wall_s is the only column that varies run to run).
+// success,steps,lost_track_frames,subgoal,kp_err0_px,kp_err_px,track_err_px,wall_s (wall_s, last,
+// is the only column that varies run to run; an empty error field = not applicable).
 std::string format_csv(const std::vector<CsvRow>& rows);
+// Also reads the first format (without the four diagnostic columns; they read as not recorded).
 std::vector<CsvRow> parse_csv(const std::string& text, const std::string& origin);  // throws
 std::vector<CsvRow> read_csv(const std::string& path);
 
@@ -39,6 +45,9 @@ extern const std::vector<std::string> kTableConditions;  // id, pos-ood, app-ood
 // seed) the success rate of each condition, then mean and sample std over the models.
 std::vector<TableRow> summarize(const std::vector<CsvRow>& rows);
 std::string format_table(const std::vector<TableRow>& table, const std::string& task);
+// Per table row and condition: the share of rollouts that reached the task's subgoal, and the
+// mean first-frame / whole-rollout keypoint prediction error and override error in px (markdown).
+std::string format_diagnostics(const std::vector<CsvRow>& rows);
 void write_chart(const std::string& path, const std::vector<TableRow>& table, const std::string& task);
 
 }  // namespace dpga::eval

@@ -238,7 +238,33 @@ RolloutResult run_rollout(EvalPolicy& policy, const RolloutSpec& spec, const Rol
 
   const uint64_t noise_base = mix(env_seed(spec), 0xD1FFull);
   int chunk = 0;
-  bool success = false;
+  bool success = false, subgoal = false;
+  // Mean distance of predicted / overridden keypoints to the projected truth, per policy call.
+  double kp_err0 = NAN, kp_sum = 0, track_sum = 0;
+  int kp_calls = 0, track_n = 0;
+  auto keypoint_errors = [&](const StepResult& r) {
+    const std::vector<std::vector<double>> truth = truth_pixels(env);
+    const size_t K = truth.empty() ? 0 : truth[0].size() / 2;
+    if (!r.keypoints_px.empty()) {
+      double sum = 0;
+      int n = 0;
+      for (size_t c = 0; c < truth.size(); ++c)
+        for (size_t k = 0; k < K; ++k, ++n)
+          sum += std::hypot(r.keypoints_px[(c * K + k) * 2] - truth[c][k * 2],
+                            r.keypoints_px[(c * K + k) * 2 + 1] - truth[c][k * 2 + 1]);
+      const double e = n ? sum / n : NAN;
+      if (kp_calls == 0) kp_err0 = e;
+      kp_sum += e;
+      ++kp_calls;
+    }
+    for (size_t c = 0; c < truth.size() && !r.override_on.empty(); ++c)
+      for (size_t k = 0; k < K; ++k)
+        if (r.override_on[c * K + k]) {
+          track_sum += std::hypot(r.override_px[(c * K + k) * 2] - truth[c][k * 2],
+                                  r.override_px[(c * K + k) * 2 + 1] - truth[c][k * 2 + 1]);
+          ++track_n;
+        }
+  };
   Frame prev;
   sim::Observation prev_obs;
   bool have_prev = false;
@@ -246,6 +272,7 @@ RolloutResult run_rollout(EvalPolicy& policy, const RolloutSpec& spec, const Rol
     // The history frame (the control step before this one), then the chunk on the newest frame.
     if (have_prev && info.action_execute > 1) policy.observe(frame_of(prev_obs));
     StepResult r = policy.act(frame_of(obs), mix(noise_base, static_cast<uint64_t>(chunk++)));
+    keypoint_errors(r);
     if (video) video->add(obs.rgb[0], r.keypoints_px, r.override_px, r.override_on, info.keypoints);
     // The chunk starts at the oldest observation step (training's convention, DP's): its entry
     // obs_horizon - 1 is the action for the current frame, so execution starts there.
@@ -264,6 +291,7 @@ RolloutResult run_rollout(EvalPolicy& policy, const RolloutSpec& spec, const Rol
       prev_obs = obs;
       have_prev = true;
       obs = env.step(a);
+      subgoal = subgoal || env.task().subgoal();
       if (env.success()) {
         success = true;
         break;
@@ -286,6 +314,10 @@ RolloutResult run_rollout(EvalPolicy& policy, const RolloutSpec& spec, const Rol
   res.success = success || env.success();
   res.steps = env.steps();
   res.lost_track_frames = policy.lost_track_frames();
+  res.subgoal = subgoal || res.success;
+  res.kp_err0_px = kp_err0;
+  res.kp_err_px = kp_calls ? kp_sum / kp_calls : NAN;
+  res.track_err_px = track_n ? track_sum / track_n : NAN;
   res.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return res;
 }
@@ -357,9 +389,9 @@ std::vector<RolloutResult> run_rollouts(const std::vector<std::string>& paths, c
           const int p = specs[i].policy_index;
           if (!pol[p]) pol[p] = load_policy(paths[p], o.sampling);
           const RolloutResult r = run_rollout(*pol[p], specs[i], options_for(o, specs[i]));
-          char line[128];
-          std::snprintf(line, sizeof line, "R %zu %d %d %d %.6f\n", i, r.success ? 1 : 0, r.steps,
-                        r.lost_track_frames, r.wall_s);
+          char line[256];
+          std::snprintf(line, sizeof line, "R %zu %d %d %d %d %.17g %.17g %.17g %.6f\n", i, r.success ? 1 : 0, r.steps,
+                        r.lost_track_frames, r.subgoal ? 1 : 0, r.kp_err0_px, r.kp_err_px, r.track_err_px, r.wall_s);
           write_all(fd[1], line);
         }
       } catch (const std::exception& e) {
@@ -411,9 +443,11 @@ std::vector<RolloutResult> run_rollouts(const std::vector<std::string>& paths, c
           continue;
         }
         size_t i = 0;
-        int succ = 0, steps = 0, lost = 0;
-        double wall = 0;
-        if (std::sscanf(line.c_str(), "R %zu %d %d %d %lf", &i, &succ, &steps, &lost, &wall) != 5 || i >= specs.size())
+        int succ = 0, steps = 0, lost = 0, sub = 0;
+        double wall = 0, e0 = NAN, e = NAN, et = NAN;
+        if (std::sscanf(line.c_str(), "R %zu %d %d %d %d %lf %lf %lf %lf", &i, &succ, &steps, &lost, &sub, &e0, &e, &et,
+                        &wall) != 9 ||
+            i >= specs.size())
           continue;
         RolloutResult& r = results[i];
         const PolicyInfo& info = infos[specs[i].policy_index];
@@ -426,6 +460,10 @@ std::vector<RolloutResult> run_rollouts(const std::vector<std::string>& paths, c
         r.success = succ != 0;
         r.steps = steps;
         r.lost_track_frames = lost;
+        r.subgoal = sub != 0;
+        r.kp_err0_px = e0;
+        r.kp_err_px = e;
+        r.track_err_px = et;
         r.wall_s = wall;
         ++done;
         ok += r.success ? 1 : 0;

@@ -11,6 +11,7 @@
 //
 // Determinism: every number a rollout uses (env seed, click noise, sampler noise) derives from
 // its spec, never from scheduling, so results do not depend on the thread count.
+#include <cmath>
 #include <cstdint>
 #include <functional>
 #include <string>
@@ -71,6 +72,13 @@ struct RolloutResult {
   bool success = false;
   int steps = 0;
   int lost_track_frames = 0;
+  // Diagnostics (docs/eval.md "Diagnostics"): the task's first stage was reached at some point;
+  // the model's own predicted keypoints against their projected truth, mean px over keypoints
+  // and cameras, at the first frame and over every policy call; the overrides in use (clicked /
+  // tracked) against the truth, mean over the calls and overridden keypoints. NaN = not
+  // applicable (no keypoints, no correction).
+  bool subgoal = false;
+  double kp_err0_px = NAN, kp_err_px = NAN, track_err_px = NAN;
   double wall_s = 0;
 };
 

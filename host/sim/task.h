@@ -74,6 +74,10 @@ class Task {
   virtual bool success() const = 0;
   // A scalar summary of progress for logs (e.g. fraction of particles in the target box).
   virtual double progress() const { return success() ? 1.0 : 0.0; }
+  // The task's first stage holds now (ring / cable: the held object is off the table; particle:
+  // a particle is carried above the source box). Evaluation records whether a rollout ever got
+  // there, which splits failures into "never got the object" and "got it, failed to place it".
+  virtual bool subgoal() const = 0;
   virtual std::vector<Waypoint> expert_plan(const Arm& arm, const ExpertStyle& style) const = 0;
   // Home TCP position of the episode start (above the workspace).
   virtual Eigen::Vector3d home_tcp() const { return Eigen::Vector3d(0.40, 0.0, 0.28); }

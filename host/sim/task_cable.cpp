@@ -80,6 +80,8 @@ class CableTask : public Task {
     return {tip(), Eigen::Vector3d(p.x(), p.y(), 0.0)};
   }
 
+  bool subgoal() const override { return tip().z() > 0.025; }  // free end lifted (carried at >= 0.035)
+
   // The cable passes between the poles: its centre line crosses the segment joining the pole
   // centres, and the free end lies beyond the gap (on the camera side, +x).
   bool success() const override {

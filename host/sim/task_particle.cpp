@@ -132,6 +132,12 @@ class ParticleTask : public Task {
     return static_cast<double>(inside) / particles_.size();
   }
   bool success() const override { return progress() >= kSuccessFraction; }
+  // A particle above the source box's walls: scooped and lifted.
+  bool subgoal() const override {
+    for (dBodyID b : particles_)
+      if (dBodyGetPosition(b)[2] > kWallHeight + 2 * kParticleRadius) return true;
+    return false;
+  }
 
   Eigen::Vector3d home_tcp() const override { return Eigen::Vector3d(0.38, 0.0, 0.22); }
 

@@ -92,6 +92,7 @@ class RingTask : public Task {
   }
 
   bool success() const override { return std::abs(winding()) == 1 && resting_on_table(); }
+  bool subgoal() const override { return ring_center().z() > 0.03; }  // lifted (carried at >= 0.20)
 
   std::vector<Waypoint> expert_plan(const Arm&, const ExpertStyle& st) const override {
     // Grasp the segment on the far side of the ring from the pole, fingers closing radially.

@@ -3,6 +3,7 @@
 // the real binary: byte-for-byte reproducibility (thread count included) and bad input.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -227,8 +228,14 @@ class HoldStillPolicy : public eval::EvalPolicy {
     eval::StepResult r;
     for (int s = 0; s < info_.action_horizon; ++s)
       for (int j = 0; j < 7; ++j) r.actions.push_back(s == 0 ? std::nan("") : f.state[j]);
+    r.keypoints_px = keypoints_px;
+    if (!keypoints_px.empty()) {  // one overridden keypoint (the second), at a fixed place
+      r.override_px = std::vector<double>(keypoints_px.size(), 0.0);
+      r.override_on = {0, 1};
+    }
     return r;
   }
+  std::vector<double> keypoints_px;  // predicted keypoints to report (empty: none, as dp)
   std::vector<double> predict_keypoints(const eval::Frame&) override { return {}; }
   int lost_track_frames() const override { return 0; }
   void set_keypoint_noise(double, uint64_t) override {}
@@ -251,6 +258,53 @@ TEST(Rollout, ExecutesFromTheCurrentFramesRow) {
   EXPECT_GT(r.steps, 100);
   // 8 actions per chunk until the timeout.
   EXPECT_EQ(p.calls, (r.steps + 7) / 8);
+  // Diagnostics: holding still never lifts the ring; no keypoints, no keypoint errors.
+  EXPECT_FALSE(r.subgoal);
+  EXPECT_TRUE(std::isnan(r.kp_err0_px));
+  EXPECT_TRUE(std::isnan(r.kp_err_px));
+  EXPECT_TRUE(std::isnan(r.track_err_px));
+}
+
+// The keypoint errors are distances to the projected truth: a policy that always reports the
+// frame-0 truth shifted by (3, 4) px has a first-frame error of exactly 5 px; its override of the
+// static pole base at (0, 0) is off by the truth's distance from the image corner.
+TEST(Rollout, KeypointErrorsAgainstTheProjectedTruth) {
+  eval::RolloutSpec spec;
+  spec.task = "ring";
+  spec.world_idx = 4;
+  sim::EnvOptions eo;
+  eo.width = 128;
+  eo.height = 96;
+  eo.cameras = {"front"};
+  sim::Env env(spec.task, spec.condition, spec.world_idx, eval::env_seed(spec), eo);
+  env.reset();
+  std::vector<double> truth;
+  for (const Eigen::Vector3d& w : env.keypoints_world()) {
+    Eigen::Vector2d uv;
+    ASSERT_TRUE(env.cameras()[0].project(w, uv));
+    truth.push_back(uv.x());
+    truth.push_back(uv.y());
+  }
+  HoldStillPolicy p;
+  p.keypoints_px = {truth[0] + 3, truth[1] + 4, truth[2] + 3, truth[3] - 4};
+  const eval::RolloutResult r = eval::run_rollout(p, spec, {});
+  EXPECT_NEAR(r.kp_err0_px, 5.0, 1e-9);
+  // Over the rollout the static keypoint stays 5 px off and the resting ring's low point creeps:
+  // by the triangle inequality the mean is within half the creep of 5. The creep is
+  // measured on a copy of the world held still the same way (the current joints every 8 steps).
+  sim::Observation obs = env.reset();
+  double creep = 0;
+  sim::Action hold = obs.state;
+  for (int t = 0; t < r.steps; ++t) {
+    if (t % 8 == 0) hold = obs.state;
+    obs = env.step(hold);
+    Eigen::Vector2d uv;
+    ASSERT_TRUE(env.cameras()[0].project(env.keypoints_world()[0], uv));
+    creep = std::max(creep, std::hypot(uv.x() - truth[0], uv.y() - truth[1]));
+  }
+  EXPECT_GT(creep, 0.0);  // (about 2 px over the 15 s: the flexible ring relaxes at rest)
+  EXPECT_LE(std::abs(r.kp_err_px - 5.0), creep / 2 + 1e-6);
+  EXPECT_NEAR(r.track_err_px, std::hypot(truth[2], truth[3]), 1e-6);  // the pole base is static
 }
 
 TEST(Report, TableMeanStdOverSeedsAndCsvRoundTrip) {
@@ -267,11 +321,34 @@ TEST(Report, TableMeanStdOverSeedsAndCsvRoundTrip) {
       c.correction = "oracle";
       c.rollout = r;
       c.success = r < (seed == 0 ? 1 : 3);  // 25% and 75%
+      c.diagnostics = true;
+      c.subgoal = r < 2;
+      c.kp_err0_px = r == 3 ? NAN : 1.0 + r;  // one rollout without a value
+      c.kp_err_px = 2.0;
       rows.push_back(c);
     }
   auto back = eval::parse_csv(eval::format_csv(rows), "mem");
   ASSERT_EQ(back.size(), rows.size());
   EXPECT_EQ(eval::format_csv(back), eval::format_csv(rows));
+  EXPECT_TRUE(back[1].subgoal);
+  EXPECT_FALSE(back[2].subgoal);
+  EXPECT_DOUBLE_EQ(back[2].kp_err0_px, 3.0);
+  EXPECT_TRUE(std::isnan(back[3].kp_err0_px));
+  EXPECT_TRUE(std::isnan(back[0].track_err_px));
+  // subgoal 4 of 8, first-frame error mean of 1, 2, 3 per seed, no override column values.
+  EXPECT_NE(eval::format_diagnostics(back).find("| DP-GA | default | float | oracle | id | 8 | 50.0 | 2.000 | 2.000 | - |"),
+            std::string::npos)
+      << eval::format_diagnostics(back);
+  // The first CSV format (no diagnostic columns) still reads; it has no diagnostics to show.
+  const std::string v1 =
+      "label,model,kind,variant,training_seed,task,condition,world_idx,rollout,correction,success,steps,"
+      "lost_track_frames,wall_s\nDP-GA,m0,float,default,0,ring,id,0,0,none,1,86,0,2.078\n";
+  auto old = eval::parse_csv(v1, "v1");
+  ASSERT_EQ(old.size(), 1u);
+  EXPECT_TRUE(old[0].success);
+  EXPECT_FALSE(old[0].diagnostics);
+  EXPECT_DOUBLE_EQ(old[0].wall_s, 2.078);
+  EXPECT_EQ(eval::format_diagnostics(old), "");
   auto t = eval::summarize(back);
   ASSERT_EQ(t.size(), 1u);
   EXPECT_DOUBLE_EQ(t[0].mean[0], 50.0);

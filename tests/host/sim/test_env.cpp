@@ -73,6 +73,7 @@ TEST(Env, DoingNothingIsNotASuccess) {
     Action hold = obs.state;
     for (int k = 0; k < 10; ++k) obs = env.step(hold);
     EXPECT_FALSE(env.success()) << task;
+    EXPECT_FALSE(env.task().subgoal()) << task;
     EXPECT_NEAR(env.time(), 1.0, 1e-9);
   }
 }
@@ -94,7 +95,12 @@ TEST(Expert, SucceedsOnADemoEpisodeOfEachTask) {
     Env env(task, Condition::Demo, 1, 3, opt);
     env.reset();
     Expert expert(env, 3);
-    while (!expert.finished() && !env.done()) env.step(expert.act(env));
+    bool subgoal = false;  // the first stage (lifted / scooped) is passed on the way
+    while (!expert.finished() && !env.done()) {
+      env.step(expert.act(env));
+      subgoal = subgoal || env.task().subgoal();
+    }
+    EXPECT_TRUE(subgoal) << task;
     EXPECT_TRUE(env.success()) << task;
     EXPECT_LT(env.time(), task_spec(task).timeout_s);
   }
