@@ -24,6 +24,7 @@ namespace fs = std::filesystem;
 
 std::string task = "ring", condition = "demo", out, video_dir, cameras = "front";
 int episodes = 30, width = 128, height = 96, world = -1;
+double target_jitter = 0;
 uint64_t seed = 0;
 bool json_out = false;
 
@@ -44,6 +45,9 @@ void run() {
   env_opt.width = width;
   env_opt.height = height;
   env_opt.cameras = split_commas(cameras);
+  require(target_jitter >= 0 && target_jitter <= sim::kMaxTargetJitter,
+          "--target-jitter must be in [0, " + std::to_string(sim::kMaxTargetJitter) + "] m");
+  env_opt.target_jitter_m = target_jitter;
   for (const std::string& c : env_opt.cameras) sim::make_camera(c, width, height);  // validates names and size
   if (!video_dir.empty()) {
     std::error_code ec;
@@ -80,7 +84,7 @@ void run() {
         data::write_episode_video(ep, static_cast<int>(c), (fs::path(video_dir) / name).string());
       }
     per.push_back({{"episode", e}, {"world_idx", req.world_idx}, {"seed", req.seed}, {"success", ep.success},
-                   {"steps", ep.num_steps()}});
+                   {"steps", ep.num_steps()}, {"target", {ep.target_x, ep.target_y}}});
     bar.update(e + 1, "success " + std::to_string(ok) + "/" + std::to_string(e + 1));
   }
   writer.commit();
@@ -109,6 +113,8 @@ Command record_command("record", "run the scripted expert in ODE and write an HD
   app.add_option("--width", width, "image width (default 128)");
   app.add_option("--height", height, "image height (default 96)");
   app.add_option("--cameras", cameras, "comma-separated: front,left,right (default front)");
+  app.add_option("--target-jitter", target_jitter,
+                 "uniform +-M metres on the target object's x, y per episode (default 0: exact positions)");
   add_json_flag(app, json_out);
   app.callback(run);
 }, 20);

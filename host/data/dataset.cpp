@@ -1,7 +1,8 @@
 // HDF5 dataset writer and validating reader. Layout (docs/dataset.md), robomimic-style:
 //   /data                      attrs format, format_version, num_episodes, total, task, creator
 //   /data/demo_<i>             attrs num_samples, task, condition, world_idx, seed, episode_index,
-//                              success, control_dt, keypoint_names, keypoint_dynamic, camera_names
+//                              success, control_dt, keypoint_names, keypoint_dynamic, camera_names,
+//                              target_x, target_y (optional)
 //     time (T)  actions (T,7)
 //     obs/measured_joint_pos (T,7)  obs/measured_joint_vel (T,7)  obs/<cam>_rgb_image (T,H,W,3) u8
 //     keypoints/world (T,K,3)  keypoints/<cam>_truth (T,K,2)
@@ -13,6 +14,7 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -59,6 +61,8 @@ void write_episode_group(hid_t data, int index, const Episode& ep, const Dataset
   h5::write_attr_string(g, "task", ep.task);
   h5::write_attr_string(g, "condition", ep.condition);
   h5::write_attr_i64(g, "world_idx", ep.world_idx);
+  if (!std::isnan(ep.target_x)) h5::write_attr_f64(g, "target_x", ep.target_x);
+  if (!std::isnan(ep.target_y)) h5::write_attr_f64(g, "target_y", ep.target_y);
   h5::write_attr_u64(g, "seed", ep.seed);
   h5::write_attr_i64(g, "episode_index", ep.episode_index);
   h5::write_attr_i64(g, "success", ep.success ? 1 : 0);
@@ -272,6 +276,8 @@ Episode read_episode_from(const OpenDataset& d, int index) {
     ep.task = L.task;
     ep.condition = L.condition;
     ep.world_idx = static_cast<int>(h5::read_attr_i64(g, "world_idx"));
+    if (h5::attr_exists(g, "target_x")) ep.target_x = h5::read_attr_f64(g, "target_x");  // optional (format 1.1)
+    if (h5::attr_exists(g, "target_y")) ep.target_y = h5::read_attr_f64(g, "target_y");
     ep.seed = h5::read_attr_u64(g, "seed");
     ep.episode_index = static_cast<int>(h5::read_attr_i64(g, "episode_index"));
     ep.success = L.success;

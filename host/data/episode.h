@@ -4,6 +4,7 @@
 //
 // Shapes: T = number of control steps (10 Hz), K = keypoints per camera (2: dynamic, static),
 // C = cameras, H x W = image size. Matrices are row-major so they map 1:1 onto HDF5 datasets.
+#include <cmath>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -52,6 +53,7 @@ struct Episode {
   std::string task;        // "ring", "cable", "particle"
   std::string condition;   // "id", "pos-ood", "app-ood", "pos-app-ood"
   int world_idx = 0;       // index of the target position / appearance draw within the condition
+  double target_x = NAN, target_y = NAN;  // the target object's actual position [m] (NaN: not recorded)
   uint64_t seed = 0;       // expert variation + appearance seed
   int episode_index = 0;
   bool success = false;    // physical success check at the end

@@ -233,6 +233,7 @@ std::string format_diagnostics(const std::vector<CsvRow>& rows) {
   struct Cell {
     int n = 0, subgoal = 0, n0 = 0, n1 = 0, nt = 0;
     double e0 = 0, e1 = 0, et = 0;
+    std::map<int, std::pair<int, int>> world;  // world_idx -> (successes, rollouts)
   };
   std::vector<std::string> keys;  // first-appearance order of the table rows
   std::map<std::string, std::map<std::string, Cell>> cells;
@@ -243,6 +244,8 @@ std::string format_diagnostics(const std::vector<CsvRow>& rows) {
     Cell& c = cells[key][r.condition];
     ++c.n;
     c.subgoal += r.subgoal ? 1 : 0;
+    c.world[r.world_idx].first += r.success ? 1 : 0;
+    c.world[r.world_idx].second += 1;
     if (!std::isnan(r.kp_err0_px)) c.e0 += r.kp_err0_px, ++c.n0;
     if (!std::isnan(r.kp_err_px)) c.e1 += r.kp_err_px, ++c.n1;
     if (!std::isnan(r.track_err_px)) c.et += r.track_err_px, ++c.nt;
@@ -252,19 +255,25 @@ std::string format_diagnostics(const std::vector<CsvRow>& rows) {
   std::ostringstream o;
   o << "Diagnostics (per rollout, averaged): subgoal = the task's first stage reached (object lifted / "
        "particles scooped); keypoint error = the model's own prediction vs the projected truth, at the first "
-       "frame and over the rollout; override error = the clicked / tracked keypoints vs the truth.\n\n";
+       "frame and over the rollout; override error = the clicked / tracked keypoints vs the truth; successes "
+       "by world = successes/rollouts per world position, world_idx 0, 1, ... (docs/sim.md Conditions).\n\n";
   o << "| Policy | Variant | Model | Correction | Condition | n | subgoal % | kp err frame 0 px | kp err px | "
-       "override err px |\n";
-  o << "|---|---|---|---|---|---|---|---|---|---|\n";
+       "override err px | successes by world |\n";
+  o << "|---|---|---|---|---|---|---|---|---|---|---|\n";
+  std::vector<std::string> conditions = {"demo"};  // the demo positions too, where evaluated
+  conditions.insert(conditions.end(), kTableConditions.begin(), kTableConditions.end());
   for (const std::string& key : keys)
-    for (const std::string& cond : kTableConditions) {
+    for (const std::string& cond : conditions) {
       auto it = cells[key].find(cond);
       if (it == cells[key].end()) continue;
       const Cell& c = it->second;
       char sub[32];
       std::snprintf(sub, sizeof sub, "%.1f", 100.0 * c.subgoal / c.n);
+      std::string worlds;
+      for (const auto& [w, okn] : c.world)
+        worlds += (worlds.empty() ? "" : " ") + std::to_string(okn.first) + "/" + std::to_string(okn.second);
       o << key << ' ' << cond << " | " << c.n << " | " << sub << " | " << mean(c.e0, c.n0) << " | " << mean(c.e1, c.n1)
-        << " | " << mean(c.et, c.nt) << " |\n";
+        << " | " << mean(c.et, c.nt) << " | " << worlds << " |\n";
     }
   return o.str();
 }

@@ -224,17 +224,43 @@ RolloutResult run_rollout(EvalPolicy& policy, const RolloutSpec& spec, const Rol
   std::unique_ptr<OverlayVideo> video;
   if (!o.video_path.empty()) video = std::make_unique<OverlayVideo>(o.video_path, info.width, info.height, o.video_scale);
 
-  // Per-step trace: the measured state and the executed action (diagnosing a policy's failures).
+  // Per-step trace (diagnosing a policy's failures): the measured state, the executed action, the
+  // TCP position, the task's subgoal, and per camera and keypoint the projected truth, the
+  // prediction and the override of the latest policy call (NaN where there is none).
   std::unique_ptr<std::ofstream> trace;
+  const size_t C = info.cameras.size(), K = names.size();
   if (!o.trace_path.empty()) {
     trace = std::make_unique<std::ofstream>(o.trace_path);
     require(trace->good(), "cannot write " + o.trace_path);
     *trace << "step,chunk";
     for (int j = 0; j < sim::kStateDim; ++j) *trace << ",state" << j;
     for (int j = 0; j < sim::kStateDim; ++j) *trace << ",action" << j;
+    *trace << ",tcp_x,tcp_y,tcp_z,subgoal";
+    for (size_t c = 0; c < C; ++c)
+      for (size_t k = 0; k < K; ++k)
+        for (const char* what : {"true", "pred", "ovr"})
+          *trace << ',' << names[k] << '@' << info.cameras[c] << '_' << what << "_u," << names[k] << '@'
+                 << info.cameras[c] << '_' << what << "_v";
     *trace << "\n";
     trace->precision(6);
   }
+  auto trace_keypoints = [&](const StepResult& r) {
+    const std::vector<std::vector<double>> truth = truth_pixels(env);
+    for (size_t c = 0; c < C; ++c)
+      for (size_t k = 0; k < K; ++k) {
+        const size_t i = c * K + k;
+        const bool on = i < r.override_on.size() && r.override_on[i];
+        *trace << ',' << truth[c][2 * k] << ',' << truth[c][2 * k + 1];
+        if (r.keypoints_px.size() > 2 * i + 1)
+          *trace << ',' << r.keypoints_px[2 * i] << ',' << r.keypoints_px[2 * i + 1];
+        else
+          *trace << ",nan,nan";
+        if (on)
+          *trace << ',' << r.override_px[2 * i] << ',' << r.override_px[2 * i + 1];
+        else
+          *trace << ",nan,nan";
+      }
+  };
 
   const uint64_t noise_base = mix(env_seed(spec), 0xD1FFull);
   int chunk = 0;
@@ -286,6 +312,9 @@ RolloutResult run_rollout(EvalPolicy& policy, const RolloutSpec& spec, const Rol
         *trace << env.steps() << ',' << chunk - 1;
         for (int j = 0; j < sim::kStateDim; ++j) *trace << ',' << obs.state[j];
         for (int j = 0; j < sim::kStateDim; ++j) *trace << ',' << a[j];
+        const Eigen::Vector3d tcp = env.arm().tcp_pose().translation();
+        *trace << ',' << tcp.x() << ',' << tcp.y() << ',' << tcp.z() << ',' << (env.task().subgoal() ? 1 : 0);
+        trace_keypoints(r);
         *trace << '\n';
       }
       prev_obs = obs;

@@ -1,6 +1,7 @@
 #include "sim/env.h"
 
 #include <cmath>
+#include <random>
 
 #include "sim/texture.h"
 #include "util/error.h"
@@ -40,6 +41,16 @@ Env::Env(const std::string& task, Condition condition, int world_idx, uint64_t s
     : task_name_(task), condition_(condition), world_idx_(world_idx), seed_(seed), options_(options) {
   task_spec(task);  // validates the name
   target_ = sim::target_position(task, condition, world_idx);
+  require(options.target_jitter_m >= 0 && options.target_jitter_m <= kMaxTargetJitter,
+          "target jitter must be in [0, " + std::to_string(kMaxTargetJitter) + "] m");
+  if (options.target_jitter_m > 0) {
+    // A stream of its own: the object placement and expert streams stay as without jitter.
+    std::mt19937_64 rng(seed * 0xC2B2AE3D27D4EB4Full + static_cast<uint64_t>(world_idx) * 15485863 +
+                        static_cast<uint64_t>(condition) * 32452843 + 7);
+    std::uniform_real_distribution<double> u(-options.target_jitter_m, options.target_jitter_m);
+    const double dx = u(rng), dy = u(rng);
+    target_ += Eigen::Vector2d(dx, dy);
+  }
   require(!options.cameras.empty(), "at least one camera is needed");
   for (const std::string& name : options.cameras) {
     cameras_.push_back(make_camera(name, options.width, options.height));

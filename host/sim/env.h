@@ -27,12 +27,18 @@ using StateVector = Eigen::Matrix<double, kStateDim, 1>;
 using Action = Eigen::Matrix<double, kStateDim, 1>;  // absolute targets: 6 joints [rad], gripper [0,1]
 constexpr double kControlDt = 0.1;  // s (10 Hz)
 
+constexpr double kMaxTargetJitter = 0.05;  // [m]
+
 struct EnvOptions {
   int width = 128, height = 96;
   std::vector<std::string> cameras = {"front"};  // any of front, left, right
   bool render = true;                            // false: observations carry no images
   WorldOptions physics;
   double settle_s = 0.5;  // physics time before t = 0 so the objects come to rest
+  // Uniform +-target_jitter_m [m] on the target object's x and y (drawn from the seed, world and
+  // condition), as a person re-placing the object at "position A" never puts it exactly there.
+  // 0 (default) = the exact position of the condition's world (the paper's protocol).
+  double target_jitter_m = 0;
 };
 
 struct Observation {

@@ -19,6 +19,8 @@ data::Episode record_expert_episode(const EpisodeRequest& req, double* sim_secon
   ep.task = req.task;
   ep.condition = condition_name(req.condition);
   ep.world_idx = req.world_idx;
+  ep.target_x = env.target_position().x();
+  ep.target_y = env.target_position().y();
   ep.seed = req.seed;
   ep.episode_index = req.episode_index;
   ep.control_dt = kControlDt;

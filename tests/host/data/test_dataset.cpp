@@ -57,6 +57,10 @@ void expect_same_episode(const Episode& a, const Episode& b) {
   EXPECT_EQ(a.task, b.task);
   EXPECT_EQ(a.condition, b.condition);
   EXPECT_EQ(a.world_idx, b.world_idx);
+  EXPECT_EQ(std::isnan(a.target_x), std::isnan(b.target_x));
+  if (!std::isnan(a.target_x)) EXPECT_EQ(a.target_x, b.target_x);
+  EXPECT_EQ(std::isnan(a.target_y), std::isnan(b.target_y));
+  if (!std::isnan(a.target_y)) EXPECT_EQ(a.target_y, b.target_y);
   EXPECT_EQ(a.seed, b.seed);
   EXPECT_EQ(a.episode_index, b.episode_index);
   EXPECT_EQ(a.success, b.success);
@@ -128,6 +132,8 @@ TEST(Dataset, RoundTripEveryFieldBitExact) {
   eps[1].success = false;
   eps[1].seed = 0xFFFFFFFFFFFFFFFFull;  // full uint64 range survives
   eps[1].camera_keypoints.clear();      // an episode with neither truth nor annotation channels
+  eps[0].target_x = 0.45;                // the optional target position (episode 1: not recorded)
+  eps[0].target_y = -0.1234567890123;
   write_dataset(path, eps);
   ASSERT_TRUE(fs::exists(path));
   std::vector<Episode> back = read_dataset(path);

@@ -320,6 +320,7 @@ TEST(Report, TableMeanStdOverSeedsAndCsvRoundTrip) {
       c.condition = "id";
       c.correction = "oracle";
       c.rollout = r;
+      c.world_idx = r % 2;
       c.success = r < (seed == 0 ? 1 : 3);  // 25% and 75%
       c.diagnostics = true;
       c.subgoal = r < 2;
@@ -335,8 +336,9 @@ TEST(Report, TableMeanStdOverSeedsAndCsvRoundTrip) {
   EXPECT_DOUBLE_EQ(back[2].kp_err0_px, 3.0);
   EXPECT_TRUE(std::isnan(back[3].kp_err0_px));
   EXPECT_TRUE(std::isnan(back[0].track_err_px));
-  // subgoal 4 of 8, first-frame error mean of 1, 2, 3 per seed, no override column values.
-  EXPECT_NE(eval::format_diagnostics(back).find("| DP-GA | default | float | oracle | id | 8 | 50.0 | 2.000 | 2.000 | - |"),
+  // subgoal 4 of 8, first-frame error mean of 1, 2, 3 per seed, no override values; world 0 has
+  // rollouts 0 and 2 of each seed (1 + 2 successes), world 1 rollouts 1 and 3 (0 + 1).
+  EXPECT_NE(eval::format_diagnostics(back).find("| DP-GA | default | float | oracle | id | 8 | 50.0 | 2.000 | 2.000 | - | 3/4 1/4 |"),
             std::string::npos)
       << eval::format_diagnostics(back);
   // The first CSV format (no diagnostic columns) still reads; it has no diagnostics to show.

@@ -78,6 +78,34 @@ TEST(Env, DoingNothingIsNotASuccess) {
   }
 }
 
+// --target-jitter: the target moves by at most the jitter on x and y, deterministically per
+// (seed, world), differently across seeds; without jitter it is the world's exact position, and
+// the object placement draws do not change with it (their stream is separate).
+TEST(Env, TargetJitterIsBoundedSeededAndOptional) {
+  EnvOptions opt;
+  opt.render = false;
+  const Eigen::Vector2d nominal = target_position("ring", Condition::Demo, 1);
+  EXPECT_EQ(Env("ring", Condition::Demo, 1, 5, opt).target_position(), nominal);
+  opt.target_jitter_m = 0.02;
+  std::vector<Eigen::Vector2d> seen;
+  for (uint64_t seed = 0; seed < 8; ++seed) {
+    const Eigen::Vector2d t = Env("ring", Condition::Demo, 1, seed, opt).target_position();
+    EXPECT_LE((t - nominal).cwiseAbs().maxCoeff(), 0.02);
+    EXPECT_GT((t - nominal).norm(), 0.0);
+    EXPECT_EQ(t, Env("ring", Condition::Demo, 1, seed, opt).target_position());
+    for (const Eigen::Vector2d& s : seen) EXPECT_NE(t, s);
+    seen.push_back(t);
+  }
+  Env jittered("ring", Condition::Demo, 1, 3, opt);
+  opt.target_jitter_m = 0;
+  Env exact("ring", Condition::Demo, 1, 3, opt);
+  const Observation a = jittered.reset(), b = exact.reset();
+  EXPECT_NE(a.keypoints_world[1], b.keypoints_world[1]);  // the pole moved
+  EXPECT_EQ(a.keypoints_world[0], b.keypoints_world[0]);  // the ring did not
+  opt.target_jitter_m = 0.2;
+  EXPECT_THROW(Env("ring", Condition::Demo, 1, 3, opt), dpga::Error);
+}
+
 TEST(Env, RejectsNonFiniteActions) {
   EnvOptions opt;
   opt.render = false;
