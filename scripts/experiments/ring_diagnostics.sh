@@ -19,3 +19,14 @@ done
 "$DPGA" eval --report "$E"/*/rollouts.csv --out docs/results/ring_diagnostics
 mkdir -p docs/results/ring_diagnostics/trace
 cp "$E"/{none,oracle}_id/trace/ring_p0_{id,pos-ood}_*.csv docs/results/ring_diagnostics/trace/
+# Offline: the same model on fresh expert demonstrations at the ID and Pos-OOD positions, with its
+# own keypoints and through the override path at the annotated (= corrected) keypoints.
+for c in id pos-ood; do
+  f="$RUNS/ring_${c}20.h5"
+  [ -f "$f" ] || { "$DPGA" record --task ring --condition "$c" --episodes 20 --seed 100 --out "$f" &&
+                   "$DPGA" annotate "$f" --oracle --drift-radius 0 --reacquire-ncc 0; }
+  for o in "" --override-annotated; do
+    "$DPGA" offline-eval --ckpt models/m7_ring.ckpt --data "$f" --episodes $(seq -s' ' 0 19) --stride 4 \
+      --threads 1 --quiet --json $o > "docs/results/ring_diagnostics/offline_${c}${o:+_override}.json"
+  done
+done
