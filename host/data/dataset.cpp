@@ -276,7 +276,8 @@ Episode read_episode_from(const OpenDataset& d, int index) {
     ep.task = L.task;
     ep.condition = L.condition;
     ep.world_idx = static_cast<int>(h5::read_attr_i64(g, "world_idx"));
-    if (h5::attr_exists(g, "target_x")) ep.target_x = h5::read_attr_f64(g, "target_x");  // optional (format 1.1)
+    // Optional (written since session 5; format_version unchanged).
+    if (h5::attr_exists(g, "target_x")) ep.target_x = h5::read_attr_f64(g, "target_x");
     if (h5::attr_exists(g, "target_y")) ep.target_y = h5::read_attr_f64(g, "target_y");
     ep.seed = h5::read_attr_u64(g, "seed");
     ep.episode_index = static_cast<int>(h5::read_attr_i64(g, "episode_index"));

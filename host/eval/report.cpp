@@ -71,11 +71,13 @@ std::vector<CsvRow> to_rows(const std::vector<RolloutResult>& results, const std
     c.steps = r.steps;
     c.lost_track_frames = r.lost_track_frames;
     c.success = r.success;
+    // At the CSV's precision, so the eval's diagnostics.md equals the one --report rebuilds.
+    auto stored = [](double v) { return std::isnan(v) ? v : std::round(v * 1000.0) / 1000.0; };
     c.diagnostics = true;
     c.subgoal = r.subgoal;
-    c.kp_err0_px = r.kp_err0_px;
-    c.kp_err_px = r.kp_err_px;
-    c.track_err_px = r.track_err_px;
+    c.kp_err0_px = stored(r.kp_err0_px);
+    c.kp_err_px = stored(r.kp_err_px);
+    c.track_err_px = stored(r.track_err_px);
     c.wall_s = r.wall_s;
     rows.push_back(c);
   }
@@ -90,7 +92,8 @@ std::string format_csv(const std::vector<CsvRow>& rows) {
     std::snprintf(wall, sizeof wall, "%.3f", r.wall_s);
     o << clean(r.label) << ',' << clean(r.model) << ',' << r.kind << ',' << r.variant << ',' << r.training_seed << ','
       << r.task << ',' << r.condition << ',' << r.world_idx << ',' << r.rollout << ',' << r.correction << ','
-      << (r.success ? 1 : 0) << ',' << r.steps << ',' << r.lost_track_frames << ',' << (r.subgoal ? 1 : 0) << ','
+      << (r.success ? 1 : 0) << ',' << r.steps << ',' << r.lost_track_frames << ','
+      << (r.diagnostics ? (r.subgoal ? "1" : "0") : "") << ','
       << px_field(r.kp_err0_px) << ',' << px_field(r.kp_err_px) << ',' << px_field(r.track_err_px) << ',' << wall
       << "\n";
   }
@@ -126,7 +129,7 @@ std::vector<CsvRow> parse_csv(const std::string& text, const std::string& origin
       r.success = std::stoi(f[10]) != 0;
       r.steps = std::stoi(f[11]);
       r.lost_track_frames = std::stoi(f[12]);
-      if (fields == 18) {
+      if (fields == 18 && !f[13].empty()) {  // empty subgoal: a row from the first format, merged
         r.diagnostics = true;
         r.subgoal = std::stoi(f[13]) != 0;
         r.kp_err0_px = parse_px(f[14]);

@@ -268,10 +268,11 @@ RolloutResult run_rollout(EvalPolicy& policy, const RolloutSpec& spec, const Rol
   // Mean distance of predicted / overridden keypoints to the projected truth, per policy call.
   double kp_err0 = NAN, kp_sum = 0, track_sum = 0;
   int kp_calls = 0, track_n = 0;
+  // Layout of keypoints_px / override_px: [C][K][u, v]; override_on: [C][K]. A policy whose
+  // vectors do not cover every camera and keypoint has no error recorded.
   auto keypoint_errors = [&](const StepResult& r) {
     const std::vector<std::vector<double>> truth = truth_pixels(env);
-    const size_t K = truth.empty() ? 0 : truth[0].size() / 2;
-    if (!r.keypoints_px.empty()) {
+    if (r.keypoints_px.size() >= C * K * 2 && C * K > 0) {
       double sum = 0;
       int n = 0;
       for (size_t c = 0; c < truth.size(); ++c)
@@ -283,7 +284,8 @@ RolloutResult run_rollout(EvalPolicy& policy, const RolloutSpec& spec, const Rol
       kp_sum += e;
       ++kp_calls;
     }
-    for (size_t c = 0; c < truth.size() && !r.override_on.empty(); ++c)
+    if (r.override_on.size() < C * K || r.override_px.size() < C * K * 2) return;
+    for (size_t c = 0; c < truth.size(); ++c)
       for (size_t k = 0; k < K; ++k)
         if (r.override_on[c * K + k]) {
           track_sum += std::hypot(r.override_px[(c * K + k) * 2] - truth[c][k * 2],

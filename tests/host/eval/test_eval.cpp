@@ -108,10 +108,14 @@ TEST_F(EvalCli, SameCommandSameTableAndCsvAnyThreadCount) {
   EXPECT_EQ(ca, without_wall_column(test::read_text(dir_ + "/rep_b/rollouts.csv")));
   EXPECT_EQ(ca, without_wall_column(test::read_text(dir_ + "/rep_c/rollouts.csv")));
   EXPECT_TRUE(fs::exists(dir_ + "/rep_a/success.png"));
-  // --report rebuilds the same table from the CSV.
+  const std::string da = test::read_text(dir_ + "/rep_a/diagnostics.md");
+  EXPECT_NE(da.find("| DP-GA | default | float | oracle | id | 1 |"), std::string::npos) << da;
+  EXPECT_EQ(da, test::read_text(dir_ + "/rep_c/diagnostics.md"));
+  // --report rebuilds the same table and diagnostics from the CSV.
   Cli r = run("eval --report " + dir_ + "/rep_a/rollouts.csv --out " + dir_ + "/rep_r");
   ASSERT_EQ(r.status, 0) << r.err;
   EXPECT_EQ(ta, test::read_text(dir_ + "/rep_r/table.md"));
+  EXPECT_EQ(da, test::read_text(dir_ + "/rep_r/diagnostics.md"));
 }
 
 TEST_F(EvalCli, BadInputIsOneErrorLine) {
@@ -220,6 +224,7 @@ class HoldStillPolicy : public eval::EvalPolicy {
     info_.state_dim = info_.action_dim = 7;
   }
   const eval::PolicyInfo& info() const override { return info_; }
+  void set_cameras(const std::vector<std::string>& cameras) { info_.cameras = cameras; }
   void reset(const eval::Overrides&) override { calls = 0; }
   void track(const eval::Frame&) override {}
   void observe(const eval::Frame&) override {}
@@ -229,9 +234,9 @@ class HoldStillPolicy : public eval::EvalPolicy {
     for (int s = 0; s < info_.action_horizon; ++s)
       for (int j = 0; j < 7; ++j) r.actions.push_back(s == 0 ? std::nan("") : f.state[j]);
     r.keypoints_px = keypoints_px;
-    if (!keypoints_px.empty()) {  // one overridden keypoint (the second), at a fixed place
+    if (!keypoints_px.empty()) {  // the second keypoint of every camera overridden, at (0, 0)
       r.override_px = std::vector<double>(keypoints_px.size(), 0.0);
-      r.override_on = {0, 1};
+      for (size_t i = 0; i < keypoints_px.size() / 2; ++i) r.override_on.push_back(i % 2);
     }
     return r;
   }
@@ -265,9 +270,11 @@ TEST(Rollout, ExecutesFromTheCurrentFramesRow) {
   EXPECT_TRUE(std::isnan(r.track_err_px));
 }
 
-// The keypoint errors are distances to the projected truth: a policy that always reports the
-// frame-0 truth shifted by (3, 4) px has a first-frame error of exactly 5 px; its override of the
-// static pole base at (0, 0) is off by the truth's distance from the image corner.
+// The keypoint errors are distances to the projected truth, per camera and keypoint in the
+// [C][K][u, v] layout. Two cameras with different offsets per (camera, keypoint): 5, 5, 10 and
+// 0 px, mean 5 (a swapped layout compares against the wrong truth and gives another mean).
+// The override of the static pole base at (0, 0) in both cameras is off by the truth's
+// distance from the image corner.
 TEST(Rollout, KeypointErrorsAgainstTheProjectedTruth) {
   eval::RolloutSpec spec;
   spec.task = "ring";
@@ -275,36 +282,43 @@ TEST(Rollout, KeypointErrorsAgainstTheProjectedTruth) {
   sim::EnvOptions eo;
   eo.width = 128;
   eo.height = 96;
-  eo.cameras = {"front"};
+  eo.cameras = {"front", "left"};
   sim::Env env(spec.task, spec.condition, spec.world_idx, eval::env_seed(spec), eo);
   env.reset();
-  std::vector<double> truth;
-  for (const Eigen::Vector3d& w : env.keypoints_world()) {
+  auto project = [&](int c, const Eigen::Vector3d& w) {
     Eigen::Vector2d uv;
-    ASSERT_TRUE(env.cameras()[0].project(w, uv));
-    truth.push_back(uv.x());
-    truth.push_back(uv.y());
-  }
+    EXPECT_TRUE(env.cameras()[c].project(w, uv));
+    return uv;
+  };
+  std::vector<Eigen::Vector2d> truth;  // [c][k]
+  for (int c = 0; c < 2; ++c)
+    for (const Eigen::Vector3d& w : env.keypoints_world()) truth.push_back(project(c, w));
+  const std::vector<Eigen::Vector2d> offset = {{3, 4}, {3, -4}, {6, 8}, {0, 0}};
   HoldStillPolicy p;
-  p.keypoints_px = {truth[0] + 3, truth[1] + 4, truth[2] + 3, truth[3] - 4};
+  p.set_cameras(eo.cameras);
+  for (size_t i = 0; i < 4; ++i) {
+    p.keypoints_px.push_back(truth[i].x() + offset[i].x());
+    p.keypoints_px.push_back(truth[i].y() + offset[i].y());
+  }
   const eval::RolloutResult r = eval::run_rollout(p, spec, {});
   EXPECT_NEAR(r.kp_err0_px, 5.0, 1e-9);
-  // Over the rollout the static keypoint stays 5 px off and the resting ring's low point creeps:
-  // by the triangle inequality the mean is within half the creep of 5. The creep is
-  // measured on a copy of the world held still the same way (the current joints every 8 steps).
+  EXPECT_NEAR(r.track_err_px, (truth[1].norm() + truth[3].norm()) / 2, 1e-6);  // the pole base is static
+  // Over the rollout the static keypoint's errors stay and the resting ring's low point creeps:
+  // by the triangle inequality the mean moves by at most the mean creep over the four entries.
+  // The creep is measured on a copy of the world held still the same way (the current joints
+  // every 8 steps).
   sim::Observation obs = env.reset();
-  double creep = 0;
+  double creep[2] = {0, 0};
   sim::Action hold = obs.state;
   for (int t = 0; t < r.steps; ++t) {
     if (t % 8 == 0) hold = obs.state;
     obs = env.step(hold);
-    Eigen::Vector2d uv;
-    ASSERT_TRUE(env.cameras()[0].project(env.keypoints_world()[0], uv));
-    creep = std::max(creep, std::hypot(uv.x() - truth[0], uv.y() - truth[1]));
+    for (int c = 0; c < 2; ++c)
+      creep[c] = std::max(creep[c], (project(c, env.keypoints_world()[0]) - truth[2 * c]).norm());
   }
-  EXPECT_GT(creep, 0.0);  // (about 2 px over the 15 s: the flexible ring relaxes at rest)
-  EXPECT_LE(std::abs(r.kp_err_px - 5.0), creep / 2 + 1e-6);
-  EXPECT_NEAR(r.track_err_px, std::hypot(truth[2], truth[3]), 1e-6);  // the pole base is static
+  EXPECT_GT(creep[0], 0.0);  // (about 2 px in the front image over the 15 s: the ring relaxes at rest)
+  EXPECT_LE(std::abs(r.kp_err_px - 5.0), (creep[0] + creep[1]) / 4 + 1e-6);
+  EXPECT_NE(r.kp_err_px, r.kp_err0_px);  // averaged over the calls, not the first one repeated
 }
 
 TEST(Report, TableMeanStdOverSeedsAndCsvRoundTrip) {
@@ -351,6 +365,11 @@ TEST(Report, TableMeanStdOverSeedsAndCsvRoundTrip) {
   EXPECT_FALSE(old[0].diagnostics);
   EXPECT_DOUBLE_EQ(old[0].wall_s, 2.078);
   EXPECT_EQ(eval::format_diagnostics(old), "");
+  // Written again (as --report does when it merges), such a row stays one without diagnostics.
+  auto merged = eval::parse_csv(eval::format_csv(old), "merged");
+  ASSERT_EQ(merged.size(), 1u);
+  EXPECT_FALSE(merged[0].diagnostics);
+  EXPECT_EQ(eval::format_diagnostics(merged), "");
   auto t = eval::summarize(back);
   ASSERT_EQ(t.size(), 1u);
   EXPECT_DOUBLE_EQ(t[0].mean[0], 50.0);
