@@ -27,3 +27,8 @@ for kind in ckpt dpga; do
   done
 done
 "$DPGA" eval --report "$E"/*/rollouts.csv --out docs/results/ring_target_jitter
+# Session 5's partial evaluation (docs/results/ring_target_jitter_partial/; float only, ID and
+# Pos-OOD), made before the full run above existed:
+#   for c in none oracle; do "$DPGA" eval --policy "$D/final.ckpt" --task ring --conditions id,pos-ood \
+#     --rollouts 30 --seed 0 --threads 2 --correct $c --out "$RUNS/eval_target_jitter_partial/ckpt_$c" --quiet; done
+#   "$DPGA" eval --report "$RUNS"/eval_target_jitter_partial/*/rollouts.csv --out docs/results/ring_target_jitter_partial
