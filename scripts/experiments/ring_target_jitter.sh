@@ -31,4 +31,6 @@ done
 # Pos-OOD), made before the full run above existed:
 #   for c in none oracle; do "$DPGA" eval --policy "$D/final.ckpt" --task ring --conditions id,pos-ood \
 #     --rollouts 30 --seed 0 --threads 2 --correct $c --out "$RUNS/eval_target_jitter_partial/ckpt_$c" --quiet; done
+#   "$DPGA" quantize --ckpt "$D/final.ckpt" --data "$DATA" --out "$D/model.dpga" --calib 160 --heldout 64
+#   (the same loop with --policy "$D/model.dpga" --out "$RUNS/eval_target_jitter_partial/dpga_$c")
 #   "$DPGA" eval --report "$RUNS"/eval_target_jitter_partial/*/rollouts.csv --out docs/results/ring_target_jitter_partial
