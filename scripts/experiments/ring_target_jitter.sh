@@ -33,4 +33,8 @@ done
 #     --rollouts 30 --seed 0 --threads 2 --correct $c --out "$RUNS/eval_target_jitter_partial/ckpt_$c" --quiet; done
 #   "$DPGA" quantize --ckpt "$D/final.ckpt" --data "$DATA" --out "$D/model.dpga" --calib 160 --heldout 64
 #   (the same loop with --policy "$D/model.dpga" --out "$RUNS/eval_target_jitter_partial/dpga_$c")
+#   int16 U-Net: quantize ... --unet-int16 --out "$D/model_s16.dpga", the loop with
+#   --policy "$D/model_s16.dpga" --out "$RUNS/eval_target_jitter_s16/dpga_$c", and
+#   "$DPGA" eval --report "$RUNS"/eval_target_jitter_partial/ckpt_*/rollouts.csv \
+#     "$RUNS"/eval_target_jitter_s16/*/rollouts.csv --out docs/results/ring_target_jitter_partial/int16_unet
 #   "$DPGA" eval --report "$RUNS"/eval_target_jitter_partial/*/rollouts.csv --out docs/results/ring_target_jitter_partial
