@@ -272,24 +272,23 @@ RolloutResult run_rollout(EvalPolicy& policy, const RolloutSpec& spec, const Rol
   // vectors do not cover every camera and keypoint has no error recorded.
   auto keypoint_errors = [&](const StepResult& r) {
     const std::vector<std::vector<double>> truth = truth_pixels(env);
+    auto distance = [&](const std::vector<double>& px, size_t c, size_t k) {
+      return std::hypot(px[(c * K + k) * 2] - truth[c][k * 2], px[(c * K + k) * 2 + 1] - truth[c][k * 2 + 1]);
+    };
     if (r.keypoints_px.size() >= C * K * 2 && C * K > 0) {
       double sum = 0;
-      int n = 0;
-      for (size_t c = 0; c < truth.size(); ++c)
-        for (size_t k = 0; k < K; ++k, ++n)
-          sum += std::hypot(r.keypoints_px[(c * K + k) * 2] - truth[c][k * 2],
-                            r.keypoints_px[(c * K + k) * 2 + 1] - truth[c][k * 2 + 1]);
-      const double e = n ? sum / n : NAN;
+      for (size_t c = 0; c < C; ++c)
+        for (size_t k = 0; k < K; ++k) sum += distance(r.keypoints_px, c, k);
+      const double e = sum / static_cast<double>(C * K);
       if (kp_calls == 0) kp_err0 = e;
       kp_sum += e;
       ++kp_calls;
     }
     if (r.override_on.size() < C * K || r.override_px.size() < C * K * 2) return;
-    for (size_t c = 0; c < truth.size(); ++c)
+    for (size_t c = 0; c < C; ++c)
       for (size_t k = 0; k < K; ++k)
         if (r.override_on[c * K + k]) {
-          track_sum += std::hypot(r.override_px[(c * K + k) * 2] - truth[c][k * 2],
-                                  r.override_px[(c * K + k) * 2 + 1] - truth[c][k * 2 + 1]);
+          track_sum += distance(r.override_px, c, k);
           ++track_n;
         }
   };
