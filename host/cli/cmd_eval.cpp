@@ -22,7 +22,7 @@ namespace {
 struct EvalArgs {
   std::vector<std::string> policies, reports, clicks;
   std::string task = "ring", conditions = "id,pos-ood,app-ood,pos-app-ood", correct = "none", override_spec = "all";
-  std::string out, video, trace, label, cameras, sampler = "ddim";
+  std::string out, video, trace, label, cameras, sampler = "ddim", track = "tracker";
   int rollouts = 10, threads = 2, ddim_steps = 0;
   double ddim_eta = -1;
   uint64_t seed = 0;
@@ -122,6 +122,8 @@ void run() {
   ro.click_noise_px = args.click_noise;
   require(args.track_noise >= 0, "--track-noise must be >= 0");
   ro.track_noise_px = args.track_noise;
+  require(args.track == "tracker" || args.track == "truth", "--track must be tracker or truth, not '" + args.track + "'");
+  ro.track_truth = args.track == "truth";
   require(args.sampler == "ddim" || args.sampler == "ddpm", "--sampler must be ddim or ddpm, not '" + args.sampler + "'");
   require(args.ddim_steps >= 0, "--ddim-steps must be >= 0");
   require(args.sampler == "ddim" || args.ddim_steps == 0, "--ddim-steps needs --sampler ddim");
@@ -161,6 +163,8 @@ void run() {
     }
     require(args.track_noise == 0 || pol->info().kind == "float",
             "--track-noise is not supported for .dpga models (the target keeps its overrides)");
+    require(!ro.track_truth || pol->info().kind == "float",
+            "--track truth is not supported for .dpga models (the target tracks its overrides)");
     require(ro.correction == eval::Correction::kNone || pol->info().uses_overrides,
             p + " (" + pol->info().variant + ") takes no keypoints: --correct needs a DP-GA or MOP policy");
     if (!first) first = std::move(pol);
@@ -246,6 +250,8 @@ dpga::cli::Command eval_command("eval", "closed-loop rollouts in simulation: suc
   app.add_option("--ddim-eta", args.ddim_eta, "float checkpoints: DDIM eta in [0, 1] (default: the config's)");
   app.add_option("--track-noise", args.track_noise,
                  "sigma px of noise on the tracked keypoints fed to the model every step (float models)");
+  app.add_option("--track", args.track,
+                 "tracker (default: the target's LK tracker) | truth (study: dynamic overrides follow the projected truth; float models)");
   app.add_option("--label", args.label, "the table's Policy column (default DP-GA / DP / MOP)");
   app.add_option("--out", args.out, "directory for rollouts.csv, table.md, success.png");
   app.add_option("--video", args.video, "directory for rollout videos (first rollout per condition)");

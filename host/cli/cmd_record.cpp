@@ -14,6 +14,7 @@
 #include "cli/command.h"
 #include "data/dataset.h"
 #include "data/video.h"
+#include "sim/expert.h"
 #include "sim/record.h"
 #include "util/error.h"
 #include "util/progress.h"
@@ -24,7 +25,7 @@ namespace fs = std::filesystem;
 
 std::string task = "ring", condition = "demo", out, video_dir, cameras = "front";
 int episodes = 30, width = 128, height = 96, world = -1;
-double target_jitter = 0;
+double target_jitter = 0, grasp_jitter = 0;
 uint64_t seed = 0;
 bool json_out = false;
 
@@ -48,6 +49,9 @@ void run() {
   require(target_jitter >= 0 && target_jitter <= sim::kMaxTargetJitter,
           "--target-jitter must be in [0, " + std::to_string(sim::kMaxTargetJitter) + "] m");
   env_opt.target_jitter_m = target_jitter;
+  require(grasp_jitter >= 0 && grasp_jitter <= sim::kMaxGraspJitterDeg,
+          "--grasp-jitter must be in [0, " + std::to_string(static_cast<int>(sim::kMaxGraspJitterDeg)) + "] degrees");
+  require(grasp_jitter == 0 || task == "ring", "--grasp-jitter applies to the ring task only");
   for (const std::string& c : env_opt.cameras) sim::make_camera(c, width, height);  // validates names and size
   if (!video_dir.empty()) {
     std::error_code ec;
@@ -69,6 +73,7 @@ void run() {
     req.seed = seed + static_cast<uint64_t>(e);
     req.episode_index = e;
     req.env = env_opt;
+    req.grasp_jitter_deg = grasp_jitter;
     double s = 0;
     data::Episode ep = sim::record_expert_episode(req, &s);
     data::fill_projected_truth(ep);
@@ -115,6 +120,8 @@ Command record_command("record", "run the scripted expert in ODE and write an HD
   app.add_option("--cameras", cameras, "comma-separated: front,left,right (default front)");
   app.add_option("--target-jitter", target_jitter,
                  "uniform +-M metres on the target object's x, y per episode (default 0: exact positions)");
+  app.add_option("--grasp-jitter", grasp_jitter,
+                 "ring: the expert's grasp point uniform within +-DEG around the ring from the far side (default 0)");
   add_json_flag(app, json_out);
   app.callback(run);
 }, 20);

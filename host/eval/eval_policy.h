@@ -37,6 +37,9 @@ struct PolicyInfo {
 struct Frame {
   std::vector<const uint8_t*> rgb;
   std::vector<double> state;
+  // Study only (`dpga eval --track truth`, float models): the projected truth [C*K*2] of this
+  // frame; overridden dynamic keypoints then follow it instead of the LK tracker. Empty = track.
+  std::vector<double> truth_px;
 };
 
 // First-frame keypoints that replace the model's (pixels), per camera and keypoint [C*K].

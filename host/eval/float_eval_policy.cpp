@@ -100,6 +100,16 @@ class FloatEvalPolicy : public EvalPolicy {
       return;
     }
     const int C = static_cast<int>(info_.cameras.size()), K = info_.keypoints, W = info_.width, H = info_.height;
+    if (!f.truth_px.empty()) {  // the truth-tracking study: a perfect tracker
+      require(f.truth_px.size() == ovr_.pixels.size(), "frame truth does not match the policy's cameras x keypoints");
+      for (int i = 0; i < C * K; ++i)
+        if (ovr_.mask[i] && dynamic_[i % K]) {
+          ovr_.pixels[2 * i] = f.truth_px[2 * i];
+          ovr_.pixels[2 * i + 1] = f.truth_px[2 * i + 1];
+        }
+      ++frames_;
+      return;
+    }
     for (int c = 0; c < C; ++c) {
       bool dyn_here = false;
       for (int k = 0; k < K; ++k) dyn_here = dyn_here || (ovr_.mask[c * K + k] && dynamic_[k]);

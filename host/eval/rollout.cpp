@@ -202,11 +202,19 @@ RolloutResult run_rollout(EvalPolicy& policy, const RolloutSpec& spec, const Rol
     names.push_back(k.name);
     dynamic.push_back(k.dynamic ? 1 : 0);
   }
-  auto frame_of = [&](const sim::Observation& ob) {
+  // truth: the projected keypoints of that observation, given only in the truth-tracking study.
+  auto frame_of = [&](const sim::Observation& ob, const std::vector<double>& truth = {}) {
     Frame f;
     for (const auto& img : ob.rgb) f.rgb.push_back(img.data());
     f.state.assign(ob.state.data(), ob.state.data() + ob.state.size());
+    f.truth_px = truth;
     return f;
+  };
+  auto truth_now = [&]() {
+    std::vector<double> flat;
+    if (!o.track_truth) return flat;
+    for (const std::vector<double>& cam : truth_pixels(env)) flat.insert(flat.end(), cam.begin(), cam.end());
+    return flat;
   };
 
   RolloutOptions ro = o;
@@ -292,13 +300,13 @@ RolloutResult run_rollout(EvalPolicy& policy, const RolloutSpec& spec, const Rol
           ++track_n;
         }
   };
-  Frame prev;
   sim::Observation prev_obs;
+  std::vector<double> prev_truth;
   bool have_prev = false;
   while (!env.done() && !success) {
     // The history frame (the control step before this one), then the chunk on the newest frame.
-    if (have_prev && info.action_execute > 1) policy.observe(frame_of(prev_obs));
-    StepResult r = policy.act(frame_of(obs), mix(noise_base, static_cast<uint64_t>(chunk++)));
+    if (have_prev && info.action_execute > 1) policy.observe(frame_of(prev_obs, prev_truth));
+    StepResult r = policy.act(frame_of(obs, truth_now()), mix(noise_base, static_cast<uint64_t>(chunk++)));
     keypoint_errors(r);
     if (video) video->add(obs.rgb[0], r.keypoints_px, r.override_px, r.override_on, info.keypoints);
     // The chunk starts at the oldest observation step (training's convention, DP's): its entry
@@ -319,6 +327,7 @@ RolloutResult run_rollout(EvalPolicy& policy, const RolloutSpec& spec, const Rol
         *trace << '\n';
       }
       prev_obs = obs;
+      prev_truth = truth_now();
       have_prev = true;
       obs = env.step(a);
       subgoal = subgoal || env.task().subgoal();
@@ -328,7 +337,7 @@ RolloutResult run_rollout(EvalPolicy& policy, const RolloutSpec& spec, const Rol
       }
       // Frames inside the chunk: tracked (the last one is observed into the history next loop).
       if (i + 2 < n) {
-        policy.track(frame_of(obs));
+        policy.track(frame_of(obs, truth_now()));
         if (video) video->add(obs.rgb[0], {}, {}, {}, info.keypoints);
       }
     }

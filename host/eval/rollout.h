@@ -57,6 +57,8 @@ struct RolloutOptions {
   std::vector<Click> clicks;     // explicit first-frame clicks (override oracle positions)
   double click_noise_px = 0;     // sigma of the Gaussian click noise (oracle)
   double track_noise_px = 0;     // sigma of noise on the keypoints fed to the model (float only)
+  bool track_truth = false;      // study: overridden dynamic keypoints follow the projected truth
+                                 // every frame instead of the LK tracker (float only)
   FloatSampling sampling;        // float checkpoints: DDIM (default) / DDPM, DDIM step count
   std::string video_path;        // "" = no video; else an .avi with keypoints drawn (run_rollout)
   std::string video_dir;         // run_rollouts: a video of the first rollout per policy x condition

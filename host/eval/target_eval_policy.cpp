@@ -146,6 +146,7 @@ class TargetEvalPolicy : public EvalPolicy {
                                                       " cameras, the model expects " +
                                                       std::to_string(info_.cameras.size()));
     require(static_cast<int>(f.state.size()) == info_.state_dim, "state size mismatch");
+    require(f.truth_px.empty(), "--track truth is not supported for .dpga models (the target tracks its overrides)");
   }
   // One keypoint-frame per overridden dynamic keypoint whose track failed on this frame.
   void count_lost() {

@@ -2,6 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <string>
+
+#include "util/error.h"
 
 namespace dpga::sim {
 
@@ -14,10 +17,18 @@ double smooth(double s) {
 double yaw_of(const Eigen::Matrix3d& R) { return std::atan2(R(1, 0), R(0, 0)); }
 }  // namespace
 
-Expert::Expert(const Env& env, uint64_t seed) : rng_(seed * 0xD1B54A32D192ED03ull + 0xE7) {
+Expert::Expert(const Env& env, uint64_t seed, const ExpertOptions& options)
+    : rng_(seed * 0xD1B54A32D192ED03ull + 0xE7) {
+  require(options.grasp_jitter_deg >= 0 && options.grasp_jitter_deg <= kMaxGraspJitterDeg,
+          "grasp jitter must be in [0, " + std::to_string(static_cast<int>(kMaxGraspJitterDeg)) + "] degrees");
   style_.rng = &rng_;
   style_.speed = style_.uniform(0.85, 1.2);
   style_.jitter = 0.002;
+  if (options.grasp_jitter_deg > 0) {
+    std::mt19937_64 grasp_rng(seed * 0x9E3779B97F4A7C15ull + 0x6A5B);
+    const double j = options.grasp_jitter_deg * M_PI / 180.0;
+    style_.grasp_offset_rad = std::uniform_real_distribution<double>(-j, j)(grasp_rng);
+  }
   std::vector<Waypoint> plan = env.task().expert_plan(env.arm(), style_);
   // Occasional hesitations.
   for (Waypoint& w : plan) {

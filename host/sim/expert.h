@@ -8,10 +8,18 @@
 
 namespace dpga::sim {
 
+// Wider variation than a careful person's, for task-design studies (`dpga record --grasp-jitter`).
+struct ExpertOptions {
+  // Ring: the grasp point moves uniformly within +-grasp_jitter_deg around the ring from the far
+  // side (drawn from its own stream, so the other draws of an episode stay as without it).
+  double grasp_jitter_deg = 0;
+};
+constexpr double kMaxGraspJitterDeg = 60;
+
 class Expert {
  public:
   // Plans from the environment's current (just reset) state.
-  Expert(const Env& env, uint64_t seed);
+  Expert(const Env& env, uint64_t seed, const ExpertOptions& options = {});
   // The next 10 Hz action (absolute joint targets + gripper).
   Action act(const Env& env);
   // True once the plan (plus a short settle) has been executed.

@@ -14,7 +14,9 @@ int world_for_episode(Condition c, int episode, int num_episodes) {
 data::Episode record_expert_episode(const EpisodeRequest& req, double* sim_seconds) {
   Env env(req.task, req.condition, req.world_idx, req.seed, req.env);
   Observation obs = env.reset();
-  Expert expert(env, req.seed);
+  ExpertOptions xo;
+  xo.grasp_jitter_deg = req.grasp_jitter_deg;
+  Expert expert(env, req.seed, xo);
   data::Episode ep;
   ep.task = req.task;
   ep.condition = condition_name(req.condition);

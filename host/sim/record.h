@@ -17,6 +17,7 @@ struct EpisodeRequest {
   uint64_t seed = 0;      // expert variation, object placement and table patches
   int episode_index = 0;
   EnvOptions env;
+  double grasp_jitter_deg = 0;  // ExpertOptions::grasp_jitter_deg (ring)
 };
 
 // Runs the expert and returns the filled episode (keypoint truth projections are left to

@@ -53,6 +53,9 @@ Eigen::Matrix3d tool_rotation(double yaw, double pitch);
 struct ExpertStyle {
   double speed = 1.0;      // durations are divided by this
   double jitter = 0.002;   // std of waypoint position noise [m]
+  // Ring: the grasp's angle about the ring centre, added to the far side from the pole [rad]
+  // (Expert draws it within +-grasp_jitter_deg; 0 = the far side exactly).
+  double grasp_offset_rad = 0;
   std::mt19937_64* rng = nullptr;
   double noise() const;    // one N(0, jitter) draw
   double uniform(double lo, double hi) const;

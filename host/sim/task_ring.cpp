@@ -95,13 +95,15 @@ class RingTask : public Task {
   bool subgoal() const override { return ring_center().z() > 0.03; }  // lifted (carried at >= 0.20)
 
   std::vector<Waypoint> expert_plan(const Arm&, const ExpertStyle& st) const override {
-    // Grasp the segment on the far side of the ring from the pole, fingers closing radially.
+    // Grasp the segment on the far side of the ring from the pole (turned by the style's grasp
+    // offset, if any), fingers closing radially.
     const Eigen::Vector3d c = ring_center();
     const Eigen::Vector2d to_pole = (pole_ - c.head<2>()).normalized();
+    const Eigen::Vector2d away = Eigen::Rotation2Dd(st.grasp_offset_rad) * Eigen::Vector2d(-to_pole);
     int g = 0;
     double best = -1e9;
     for (int j = 0; j < ring_.size(); ++j) {
-      const double s = -(ring_.center(j).head<2>() - c.head<2>()).dot(to_pole);
+      const double s = (ring_.center(j).head<2>() - c.head<2>()).dot(away);
       if (s > best) best = s, g = j;
     }
     const Eigen::Vector3d grasp = ring_.center(g);

@@ -131,6 +131,7 @@ TEST_F(EvalCli, BadInputIsOneErrorLine) {
   expect_one_error_line(run("eval --policy " + dir_ + "/missing.ckpt --task ring"), "not found");
   expect_one_error_line(run(base + "--sampler euler"), "--sampler must be ddim or ddpm");
   expect_one_error_line(run(base + "--sampler ddpm --ddim-steps 4"), "--ddim-steps needs --sampler ddim");
+  expect_one_error_line(run(base + "--correct oracle --track perfect"), "--track must be tracker or truth");
 }
 
 // Oracle correction: the selected keypoints at their projected truth; click noise is seeded.
@@ -202,6 +203,45 @@ TEST_F(EvalCli, TrackerCarriesDynamicOverridesStaticStay) {
   EXPECT_DOUBLE_EQ(r2.override_px[2], 24.0);
   EXPECT_DOUBLE_EQ(r2.override_px[3], 6.0);
   EXPECT_EQ(pol->lost_track_frames(), 0);
+}
+
+// The truth-tracking study (`--track truth`): a frame's truth replaces the LK tracker for the
+// overridden dynamic keypoints; static ones stay where they were set.
+TEST_F(EvalCli, TruthTrackingStudyReplacesTheTrackerForDynamicOverrides) {
+  auto pol = eval::load_policy(ckpt_);
+  const int W = pol->info().width, H = pol->info().height;
+  std::vector<uint8_t> img(static_cast<size_t>(W) * H * 3, 90);
+  eval::Overrides o;
+  o.px = {12, 14, 24, 6};
+  o.mask = {1, 1};
+  o.dynamic = {1, 0};
+  pol->reset(o);
+  const std::vector<double> state(7, 0.5);
+  eval::Frame f{{img.data()}, state, {12, 14, 24, 6}};
+  pol->act(f, 1);
+  f.truth_px = {20.5, 3.25, 1, 2};
+  pol->track(f);
+  f.truth_px = {21.5, 4.25, 1, 2};
+  eval::StepResult r = pol->act(f, 2);
+  EXPECT_DOUBLE_EQ(r.override_px[0], 21.5);
+  EXPECT_DOUBLE_EQ(r.override_px[1], 4.25);
+  EXPECT_DOUBLE_EQ(r.override_px[2], 24.0);  // static: stays where it was clicked
+  EXPECT_DOUBLE_EQ(r.override_px[3], 6.0);
+
+  // In a closed-loop rollout the overrides then sit on the projected truth at every policy call
+  // (the static pole base does not move), unlike the LK tracker's.
+  eval::RolloutSpec spec;
+  spec.task = "ring";
+  spec.world_idx = 2;
+  eval::RolloutOptions ro;
+  ro.correction = eval::Correction::kOracle;
+  ro.selection = eval::parse_override("all", {"ring_low", "pole_base"}, {1, 0}, pol->info().cameras);
+  ro.track_truth = true;
+  const eval::RolloutResult truth = eval::run_rollout(*pol, spec, ro);
+  ro.track_truth = false;
+  const eval::RolloutResult tracked = eval::run_rollout(*pol, spec, ro);
+  EXPECT_LT(truth.track_err_px, 1e-9);
+  EXPECT_GT(tracked.track_err_px, 1e-3);
 }
 
 namespace {
@@ -403,6 +443,9 @@ TEST_F(EvalCli, TargetLibraryInTheLoopReproducible) {
     f << "DPGAnot a model at all, just bytes";
   }
   expect_one_error_line(run("eval --policy " + dir_ + "/bad.dpga --task ring --rollouts 1 --quiet"), "bad.dpga");
+  // The target tracks its own overrides: the truth-tracking study is for float checkpoints.
+  expect_one_error_line(run("eval --policy " + dir_ + "/m.dpga --task ring --rollouts 1 --correct oracle --track truth --quiet"),
+                        "--track truth is not supported for .dpga models");
 }
 
 // The dp family through the target library: a tiny dp and mop-point run quantized to .dpga

@@ -134,6 +134,48 @@ TEST(Expert, SucceedsOnADemoEpisodeOfEachTask) {
   }
 }
 
+// --grasp-jitter: the ring's grasp turns about the ring by a seeded offset within the bound, the
+// episode's other draws (speed, timing, waypoint noise) stay, and the expert still succeeds.
+TEST(Expert, GraspJitterTurnsTheRingGraspWithinItsBound) {
+  EnvOptions opt;
+  opt.render = false;
+  auto grasp_of = [](const Expert& x) {
+    for (const Waypoint& w : x.plan())
+      if (w.label == "descend") return w;
+    ADD_FAILURE() << "no descend waypoint";
+    return Waypoint{};
+  };
+  int turned = 0;
+  for (uint64_t seed = 3; seed < 5; ++seed) {
+    Env env("ring", Condition::Demo, 1, seed, opt);
+    env.reset();
+    const Expert exact(env, seed);
+    ExpertOptions xo;
+    xo.grasp_jitter_deg = 40;
+    Expert jittered(env, seed, xo);
+    EXPECT_EQ(exact.style().grasp_offset_rad, 0.0);
+    EXPECT_LE(std::abs(jittered.style().grasp_offset_rad), 40 * M_PI / 180);
+    EXPECT_EQ(jittered.style().speed, exact.style().speed);
+    ASSERT_EQ(jittered.plan().size(), exact.plan().size());
+    for (size_t i = 0; i < exact.plan().size(); ++i)
+      EXPECT_EQ(jittered.plan()[i].duration, exact.plan()[i].duration) << i;
+    const Waypoint a = grasp_of(exact), b = grasp_of(jittered);
+    // The grasp stays on the ring: its segment centres lie 6 cm from the centre, which starts
+    // within 1 cm of (0.33, 0) (the ring settles before the plan).
+    for (const Waypoint* w : {&a, &b})
+      EXPECT_NEAR((w->pos.head<2>() - Eigen::Vector2d(0.33, 0)).norm(), 0.06, 0.016);
+    if ((a.pos - b.pos).norm() > 0.01) ++turned;
+    while (!jittered.finished() && !env.done()) env.step(jittered.act(env));
+    EXPECT_TRUE(env.success()) << "seed " << seed << " offset " << jittered.style().grasp_offset_rad;
+  }
+  EXPECT_GE(turned, 1);
+  ExpertOptions bad;
+  bad.grasp_jitter_deg = 90;
+  Env env("ring", Condition::Demo, 1, 3, opt);
+  env.reset();
+  EXPECT_THROW(Expert(env, 3, bad), dpga::Error);
+}
+
 TEST(Record, SameRequestGivesIdenticalBytes) {
   EpisodeRequest req;
   req.task = "ring";
