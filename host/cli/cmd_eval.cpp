@@ -124,6 +124,12 @@ void run() {
   ro.track_noise_px = args.track_noise;
   require(args.track == "tracker" || args.track == "truth", "--track must be tracker or truth, not '" + args.track + "'");
   ro.track_truth = args.track == "truth";
+  // Truth replaces the dynamic clicks from the first frame on, so it is a study of the oracle
+  // without click noise; noise on the tracked keypoints is --track-noise.
+  require(!ro.track_truth || (ro.correction == eval::Correction::kOracle && args.clicks.empty() && args.click_noise == 0),
+          "--track truth needs --correct oracle without --click / --click-noise");
+  require(args.track_noise == 0 || ro.correction != eval::Correction::kNone || !args.clicks.empty(),
+          "--track-noise needs a correction (--correct oracle | interactive, or --click): it perturbs the overrides");
   require(args.sampler == "ddim" || args.sampler == "ddpm", "--sampler must be ddim or ddpm, not '" + args.sampler + "'");
   require(args.ddim_steps >= 0, "--ddim-steps must be >= 0");
   require(args.sampler == "ddim" || args.ddim_steps == 0, "--ddim-steps needs --sampler ddim");

@@ -2,7 +2,7 @@
 //   /data                      attrs format, format_version, num_episodes, total, task, creator
 //   /data/demo_<i>             attrs num_samples, task, condition, world_idx, seed, episode_index,
 //                              success, control_dt, keypoint_names, keypoint_dynamic, camera_names,
-//                              target_x, target_y (optional)
+//                              target_x, target_y, grasp_offset_deg (optional)
 //     time (T)  actions (T,7)
 //     obs/measured_joint_pos (T,7)  obs/measured_joint_vel (T,7)  obs/<cam>_rgb_image (T,H,W,3) u8
 //     keypoints/world (T,K,3)  keypoints/<cam>_truth (T,K,2)
@@ -63,6 +63,7 @@ void write_episode_group(hid_t data, int index, const Episode& ep, const Dataset
   h5::write_attr_i64(g, "world_idx", ep.world_idx);
   if (!std::isnan(ep.target_x)) h5::write_attr_f64(g, "target_x", ep.target_x);
   if (!std::isnan(ep.target_y)) h5::write_attr_f64(g, "target_y", ep.target_y);
+  if (!std::isnan(ep.grasp_offset_deg)) h5::write_attr_f64(g, "grasp_offset_deg", ep.grasp_offset_deg);
   h5::write_attr_u64(g, "seed", ep.seed);
   h5::write_attr_i64(g, "episode_index", ep.episode_index);
   h5::write_attr_i64(g, "success", ep.success ? 1 : 0);
@@ -279,6 +280,7 @@ Episode read_episode_from(const OpenDataset& d, int index) {
     // Optional (written since session 5; format_version unchanged).
     if (h5::attr_exists(g, "target_x")) ep.target_x = h5::read_attr_f64(g, "target_x");
     if (h5::attr_exists(g, "target_y")) ep.target_y = h5::read_attr_f64(g, "target_y");
+    if (h5::attr_exists(g, "grasp_offset_deg")) ep.grasp_offset_deg = h5::read_attr_f64(g, "grasp_offset_deg");
     ep.seed = h5::read_attr_u64(g, "seed");
     ep.episode_index = static_cast<int>(h5::read_attr_i64(g, "episode_index"));
     ep.success = L.success;

@@ -54,6 +54,7 @@ struct Episode {
   std::string condition;   // "id", "pos-ood", "app-ood", "pos-app-ood"
   int world_idx = 0;       // index of the target position / appearance draw within the condition
   double target_x = NAN, target_y = NAN;  // the target object's actual position [m] (NaN: not recorded)
+  double grasp_offset_deg = NAN;           // the Ring expert's grasp turn (--grasp-jitter; NaN: none)
   uint64_t seed = 0;       // expert variation + appearance seed
   int episode_index = 0;
   bool success = false;    // physical success check at the end

@@ -102,11 +102,16 @@ class FloatEvalPolicy : public EvalPolicy {
     const int C = static_cast<int>(info_.cameras.size()), K = info_.keypoints, W = info_.width, H = info_.height;
     if (!f.truth_px.empty()) {  // the truth-tracking study: a perfect tracker
       require(f.truth_px.size() == ovr_.pixels.size(), "frame truth does not match the policy's cameras x keypoints");
-      for (int i = 0; i < C * K; ++i)
-        if (ovr_.mask[i] && dynamic_[i % K]) {
-          ovr_.pixels[2 * i] = f.truth_px[2 * i];
-          ovr_.pixels[2 * i + 1] = f.truth_px[2 * i + 1];
+      for (int i = 0; i < C * K; ++i) {
+        if (!ovr_.mask[i] || !dynamic_[i % K]) continue;
+        const double u = f.truth_px[2 * i], v = f.truth_px[2 * i + 1];
+        if (u >= 0 && v >= 0 && u <= W - 1 && v <= H - 1) {
+          ovr_.pixels[2 * i] = u;
+          ovr_.pixels[2 * i + 1] = v;
+        } else {
+          ++lost_;  // outside the image (or behind the camera): hold the last position, as LK would
         }
+      }
       ++frames_;
       return;
     }

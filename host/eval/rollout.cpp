@@ -80,6 +80,13 @@ std::string correction_name(Correction c) {
   return "?";
 }
 
+namespace {
+// The CSV's correction column: truth-tracked rows must not pool with tracked ones in a report.
+std::string correction_column(const RolloutOptions& o) {
+  return correction_name(o.correction) + (o.track_truth ? "+truth" : "");
+}
+}  // namespace
+
 OverrideSelection parse_override(const std::string& spec, const std::vector<std::string>& names,
                                  const std::vector<uint8_t>& dynamic, const std::vector<std::string>& cameras) {
   OverrideSelection sel;
@@ -348,7 +355,7 @@ RolloutResult run_rollout(EvalPolicy& policy, const RolloutSpec& spec, const Rol
   res.policy_path = info.path;
   res.kind = info.kind;
   res.variant = info.variant;
-  res.correction = correction_name(o.correction);
+  res.correction = correction_column(o);
   res.training_seed = info.training_seed;
   res.success = success || env.success();
   res.steps = env.steps();
@@ -369,7 +376,7 @@ RolloutOptions options_for(const RolloutOptions& o, const RolloutSpec& s) {
   ro.video_path.clear();
   ro.trace_path.clear();
   const std::string stem = s.task + "_p" + std::to_string(s.policy_index) + "_" + sim::condition_name(s.condition) +
-                           "_" + correction_name(o.correction);
+                           "_" + correction_column(o);
   if (!o.video_dir.empty() && s.rollout_index == 0) ro.video_path = o.video_dir + "/" + stem + ".avi";
   if (!o.trace_dir.empty() && s.rollout_index == 0) ro.trace_path = o.trace_dir + "/" + stem + ".csv";
   return ro;
@@ -495,7 +502,7 @@ std::vector<RolloutResult> run_rollouts(const std::vector<std::string>& paths, c
         r.kind = info.kind;
         r.variant = info.variant;
         r.training_seed = info.training_seed;
-        r.correction = correction_name(o.correction);
+        r.correction = correction_column(o);
         r.success = succ != 0;
         r.steps = steps;
         r.lost_track_frames = lost;

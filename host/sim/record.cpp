@@ -1,5 +1,6 @@
 #include "sim/record.h"
 
+#include <cmath>
 #include <cstring>
 
 #include "sim/expert.h"
@@ -18,6 +19,7 @@ data::Episode record_expert_episode(const EpisodeRequest& req, double* sim_secon
   xo.grasp_jitter_deg = req.grasp_jitter_deg;
   Expert expert(env, req.seed, xo);
   data::Episode ep;
+  if (req.grasp_jitter_deg > 0) ep.grasp_offset_deg = expert.style().grasp_offset_rad * 180.0 / M_PI;
   ep.task = req.task;
   ep.condition = condition_name(req.condition);
   ep.world_idx = req.world_idx;

@@ -10,8 +10,9 @@ JITTER=${JITTER:-0.03}
 ROLLOUTS=${DPGA_SHIPPED_ROLLOUTS:-30}
 DATA="$RUNS/ring30_j${JITTER#0.0}.h5"
 [ -f "$DATA" ] || { "$DPGA" record --task ring --condition demo --episodes 30 --seed 0 --target-jitter "$JITTER" \
-                      --out "$DATA" &&
-                    "$DPGA" annotate "$DATA" --oracle --drift-radius 0 --reacquire-ncc 0; }
+                      --out "$DATA.raw.h5" &&
+                    "$DPGA" annotate "$DATA.raw.h5" --oracle --drift-radius 0 --reacquire-ncc 0 --out "$DATA" &&
+                    rm -f "$DATA.raw.h5"; }
 D="$RUNS/ring_j${JITTER#0.0}/default_s0"
 [ -f "$D/final.ckpt" ] || "$DPGA" train --config "$CONFIG" --variant default --data "$DATA" --out "$D" --steps 8000 \
                             --seed 0 --threads 1 --checkpoint-every 500 --val-interval 0 \

@@ -61,6 +61,8 @@ void expect_same_episode(const Episode& a, const Episode& b) {
   if (!std::isnan(a.target_x)) EXPECT_EQ(a.target_x, b.target_x);
   EXPECT_EQ(std::isnan(a.target_y), std::isnan(b.target_y));
   if (!std::isnan(a.target_y)) EXPECT_EQ(a.target_y, b.target_y);
+  EXPECT_EQ(std::isnan(a.grasp_offset_deg), std::isnan(b.grasp_offset_deg));
+  if (!std::isnan(a.grasp_offset_deg)) EXPECT_EQ(a.grasp_offset_deg, b.grasp_offset_deg);
   EXPECT_EQ(a.seed, b.seed);
   EXPECT_EQ(a.episode_index, b.episode_index);
   EXPECT_EQ(a.success, b.success);
@@ -134,6 +136,7 @@ TEST(Dataset, RoundTripEveryFieldBitExact) {
   eps[1].camera_keypoints.clear();      // an episode with neither truth nor annotation channels
   eps[0].target_x = 0.45;                // the optional target position (episode 1: not recorded)
   eps[0].target_y = -0.1234567890123;
+  eps[1].grasp_offset_deg = -31.25;      // the optional grasp turn (episode 0: not recorded)
   write_dataset(path, eps);
   ASSERT_TRUE(fs::exists(path));
   std::vector<Episode> back = read_dataset(path);

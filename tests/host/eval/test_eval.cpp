@@ -132,6 +132,9 @@ TEST_F(EvalCli, BadInputIsOneErrorLine) {
   expect_one_error_line(run(base + "--sampler euler"), "--sampler must be ddim or ddpm");
   expect_one_error_line(run(base + "--sampler ddpm --ddim-steps 4"), "--ddim-steps needs --sampler ddim");
   expect_one_error_line(run(base + "--correct oracle --track perfect"), "--track must be tracker or truth");
+  expect_one_error_line(run(base + "--track truth"), "--track truth needs --correct oracle");
+  expect_one_error_line(run(base + "--correct oracle --click-noise 2 --track truth"), "without --click / --click-noise");
+  expect_one_error_line(run(base + "--track-noise 2"), "--track-noise needs a correction");
 }
 
 // Oracle correction: the selected keypoints at their projected truth; click noise is seeded.
@@ -242,6 +245,8 @@ TEST_F(EvalCli, TruthTrackingStudyReplacesTheTrackerForDynamicOverrides) {
   const eval::RolloutResult tracked = eval::run_rollout(*pol, spec, ro);
   EXPECT_LT(truth.track_err_px, 1e-9);
   EXPECT_GT(tracked.track_err_px, 1e-3);
+  EXPECT_EQ(truth.correction, "oracle+truth");  // never pooled with the tracked rows in a report
+  EXPECT_EQ(tracked.correction, "oracle");
 }
 
 namespace {

@@ -169,6 +169,17 @@ TEST(Expert, GraspJitterTurnsTheRingGraspWithinItsBound) {
     EXPECT_TRUE(env.success()) << "seed " << seed << " offset " << jittered.style().grasp_offset_rad;
   }
   EXPECT_GE(turned, 1);
+  // A recorded episode states its grasp turn only when it has one (old datasets stay as they were).
+  EpisodeRequest req;
+  req.task = "ring";
+  req.seed = 4;
+  req.env.width = 32;
+  req.env.height = 24;
+  EXPECT_TRUE(std::isnan(record_expert_episode(req).grasp_offset_deg));
+  req.grasp_jitter_deg = 40;
+  const double deg = record_expert_episode(req).grasp_offset_deg;
+  EXPECT_LE(std::abs(deg), 40.0);
+  EXPECT_NE(deg, 0.0);
   ExpertOptions bad;
   bad.grasp_jitter_deg = 90;
   Env env("ring", Condition::Demo, 1, 3, opt);
