@@ -9,6 +9,9 @@
 # without / with oracle correction, and with `--track truth` (ID, Pos-OOD); then quantized (int8)
 # and run through the target library, without / with correction
 # -> docs/results/ring_label_coverage/.
+# Session 6's j3_full model ran steps 0-3000 at --threads 1 and was resumed at --threads 2 for the
+# rest (a thread count changes the float summation order, not the recipe); the g40 model stopped
+# at step 3000 and resumes here.
 source "$(dirname "$0")/common.sh"
 build
 ROLLOUTS=${DPGA_SHIPPED_ROLLOUTS:-30}

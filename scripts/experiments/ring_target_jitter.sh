@@ -39,3 +39,8 @@ done
 #   "$DPGA" eval --report "$RUNS"/eval_target_jitter_partial/ckpt_*/rollouts.csv \
 #     "$RUNS"/eval_target_jitter_s16/*/rollouts.csv --out docs/results/ring_target_jitter_partial/int16_unet
 #   "$DPGA" eval --report "$RUNS"/eval_target_jitter_partial/*/rollouts.csv --out docs/results/ring_target_jitter_partial
+# Session 6 added the appearance conditions of the float model (docs/results/sim.md "Label coverage"):
+#   for c in none oracle; do "$DPGA" eval --policy "$D/final.ckpt" --task ring --conditions app-ood,pos-app-ood \
+#     --rollouts 30 --seed 0 --threads 2 --correct $c --out "$RUNS/eval_target_jitter_app/ckpt_$c" --quiet; done
+#   "$DPGA" eval --report "$RUNS"/eval_target_jitter_app/*/rollouts.csv "$RUNS"/eval_target_jitter_partial/ckpt_*/rollouts.csv \
+#     --out docs/results/ring_target_jitter_float
