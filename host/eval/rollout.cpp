@@ -150,6 +150,9 @@ Overrides first_frame_overrides(const PolicyInfo& info, const std::vector<std::v
   Gauss g{seed};
   if (o.correction == Correction::kOracle) {
     for (const auto& [cam, k] : o.selection.items)
+      require(k >= 0 && k < K && cam < C && static_cast<size_t>(k) < dynamic.size() && truth_px.size() == static_cast<size_t>(C),
+              "oracle correction: keypoint " + std::to_string(k) + " is not one of the policy's " + std::to_string(K));
+    for (const auto& [cam, k] : o.selection.items)
       for (int c = 0; c < C; ++c) {
         if (cam >= 0 && cam != c) continue;
         double u = truth_px[c][2 * k], v = truth_px[c][2 * k + 1];

@@ -270,6 +270,7 @@ class HoldStillPolicy : public eval::EvalPolicy {
   }
   const eval::PolicyInfo& info() const override { return info_; }
   void set_cameras(const std::vector<std::string>& cameras) { info_.cameras = cameras; }
+  void set_keypoints(int k) { info_.keypoints = k; }
   void reset(const eval::Overrides&) override { calls = 0; }
   void track(const eval::Frame&) override {}
   void observe(const eval::Frame&) override {}
@@ -313,6 +314,39 @@ TEST(Rollout, ExecutesFromTheCurrentFramesRow) {
   EXPECT_TRUE(std::isnan(r.kp_err0_px));
   EXPECT_TRUE(std::isnan(r.kp_err_px));
   EXPECT_TRUE(std::isnan(r.track_err_px));
+}
+
+// --track truth hands every frame its own truth: the history frame (observed one step before the
+// chunk's frame) carries neither the chunk frame's truth nor that of the last tracked frame before
+// it. The resting ring creeps (KeypointErrorsAgainstTheProjectedTruth), so the three differ.
+TEST(Rollout, TruthTrackingGivesEachFrameItsOwnTruth) {
+  struct Recorder : HoldStillPolicy {
+    void track(const eval::Frame& f) override { tracked = f.truth_px; }
+    void observe(const eval::Frame& f) override { observed = f.truth_px; }
+    eval::StepResult act(const eval::Frame& f, uint64_t seed) override {
+      EXPECT_EQ(f.truth_px.size(), 4u);  // one camera x two keypoints x (u, v)
+      if (!observed.empty()) {
+        ++observes;
+        same_as_act += observed == f.truth_px;
+        same_as_track += observed == tracked;
+      }
+      observed.clear();
+      return HoldStillPolicy::act(f, seed);
+    }
+    std::vector<double> tracked, observed;
+    int observes = 0, same_as_act = 0, same_as_track = 0;
+  } p;
+  p.set_keypoints(2);
+  eval::RolloutSpec spec;
+  spec.task = "ring";
+  eval::RolloutOptions o;
+  o.correction = eval::Correction::kOracle;
+  o.selection = eval::parse_override("all", {"ring_low", "pole_base"}, {1, 0}, {"front"});
+  o.track_truth = true;
+  eval::run_rollout(p, spec, o);
+  ASSERT_GT(p.observes, 10);
+  EXPECT_LT(p.same_as_act, p.observes / 2);
+  EXPECT_LT(p.same_as_track, p.observes / 2);
 }
 
 // The keypoint errors are distances to the projected truth, per camera and keypoint in the
