@@ -149,10 +149,9 @@ Overrides first_frame_overrides(const PolicyInfo& info, const std::vector<std::v
   ov.dynamic = dynamic;
   Gauss g{seed};
   if (o.correction == Correction::kOracle) {
-    for (const auto& [cam, k] : o.selection.items)
-      require(k >= 0 && k < K && cam < C && static_cast<size_t>(k) < dynamic.size() && truth_px.size() == static_cast<size_t>(C),
+    for (const auto& [cam, k] : o.selection.items) {
+      require(k >= 0 && k < K && cam < C,
               "oracle correction: keypoint " + std::to_string(k) + " is not one of the policy's " + std::to_string(K));
-    for (const auto& [cam, k] : o.selection.items)
       for (int c = 0; c < C; ++c) {
         if (cam >= 0 && cam != c) continue;
         double u = truth_px[c][2 * k], v = truth_px[c][2 * k + 1];
@@ -166,6 +165,7 @@ Overrides first_frame_overrides(const PolicyInfo& info, const std::vector<std::v
         ov.px[2 * (c * K + k) + 1] = v;
         ov.mask[c * K + k] = 1;
       }
+    }
   }
   for (const Click& cl : o.clicks) {
     require(cl.camera >= 0 && cl.camera < C && cl.keypoint >= 0 && cl.keypoint < K, "click: no such camera/keypoint");
