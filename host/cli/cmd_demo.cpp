@@ -63,10 +63,14 @@ void run() {
   const std::string th = " --threads " + std::to_string(args.threads);
   stage("record " + std::to_string(episodes) + " Ring demonstrations",
         bin + " record --task ring --condition demo --episodes " + std::to_string(episodes) + " --seed 0 --out " + o +
-            "/data/raw.h5",
+            "/data/raw.h5 --target-jitter 0.03",
         o + "/data/raw.h5");
-  stage("annotate with the oracle (projected truth + 1 px click noise, LK tracking)",
-        bin + " annotate " + o + "/data/raw.h5 --oracle --click-noise 1 --out " + o + "/data/ring.h5",
+  // The Ring recipe of docs/results/sim.md "Label coverage": the pole within +-3 cm of each demo
+  // position, and labels in every frame (no occlusion check), so that training routes the override
+  // path through the carry and the placement, where a corrected rollout uses it.
+  stage("annotate with the oracle (projected truth, LK tracking, labels in every frame)",
+        bin + " annotate " + o + "/data/raw.h5 --oracle --min-ncc 0 --drift-radius 0 --reacquire-ncc 0 --out " + o +
+            "/data/ring.h5",
         o + "/data/ring.h5");
   for (const std::string v : {"default", "dp"})
     stage("train " + v + " (" + std::to_string(steps) + " steps)",

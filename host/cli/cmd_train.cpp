@@ -17,13 +17,13 @@ namespace dpga::cli {
 namespace {
 
 struct TrainArgs {
-  std::string config, variant = "default", data, out;
+  std::string config, variant = "default", data, out, routing_per;
   int64_t steps = 0;
   uint64_t seed = 0;
   int threads = 0, checkpoint_every = 0, val_every = 10, val_episodes = 0, val_interval = 0;
   bool resume = false, json = false, quiet = false;
   int64_t kill_after = 0;
-  CLI::Option *steps_opt = nullptr, *seed_opt = nullptr, *ckpt_opt = nullptr;
+  CLI::Option *steps_opt = nullptr, *seed_opt = nullptr, *ckpt_opt = nullptr, *routing_opt = nullptr;
 } args;
 
 void run_train() {
@@ -39,9 +39,11 @@ void run_train() {
   if (args.resume) {
     require(fs::exists(last), "nothing to resume: " + last + " does not exist");
     resume_from = load_checkpoint(last);
-    // Unless given again, steps / seed / checkpoint interval are the resumed run's.
+    // Unless given again, steps / seed / checkpoint interval / routing draw are the resumed run's.
     try {
       const auto& tr = resume_from.meta.at("config").at("train");
+      if (!*args.routing_opt)
+        cfg.loss.routing_per = resume_from.meta.at("config").at("loss").value("routing_per", std::string("slot"));
       if (!*args.steps_opt) cfg.train.steps = tr.at("steps").get<int>();
       if (!*args.seed_opt) cfg.train.seed = tr.at("seed").get<unsigned long long>();
       if (!*args.ckpt_opt) cfg.train.checkpoint_every = tr.at("checkpoint_every").get<int>();
@@ -55,6 +57,9 @@ void run_train() {
   if (*args.seed_opt) cfg.train.seed = args.seed;
   if (*args.ckpt_opt) cfg.train.checkpoint_every = args.checkpoint_every;
   if (args.threads > 0) cfg.train.threads = args.threads;
+  if (*args.routing_opt) cfg.loss.routing_per = args.routing_per;
+  require(cfg.loss.routing_per == "slot" || cfg.loss.routing_per == "keypoint",
+          "--routing-per must be slot or keypoint, not '" + cfg.loss.routing_per + "'");
   require(cfg.train.steps > 0, "--steps must be positive");
   require(cfg.train.checkpoint_every > 0, "--checkpoint-every must be positive");
   require(cfg.train.threads > 0, "--threads must be positive");
@@ -152,6 +157,9 @@ Command train_command("train", "train a policy variant on an annotated dataset (
                  ->capture_default_str();
   app.add_option("--val-episodes", args.val_episodes, "hold out the last N episodes instead")->excludes(ve);
   app.add_option("--val-interval", args.val_interval, "steps between validations (default: at checkpoints)");
+  args.routing_opt = app.add_option("--routing-per", args.routing_per,
+                                    "slot | keypoint: what one randomized-routing draw covers (default: config "
+                                    "loss.routing_per; docs/training.md)");
   app.add_flag("--resume", args.resume, "continue from RUNDIR/last.ckpt (same config, variant, data, seed)");
   app.add_flag("--quiet", args.quiet, "no progress bar");
   app.add_option("--kill-after", args.kill_after, "testing aid: SIGKILL this process right after step N")->group("");

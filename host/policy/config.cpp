@@ -108,6 +108,7 @@ PolicyConfig PolicyConfig::from_json(const json& j) {
     l.get("w_kp", c.loss.w_kp);
     l.get("w_feat", c.loss.w_feat);
     l.get("routing_override_prob", c.loss.routing_override_prob);
+    l.get_optional("routing_per", c.loss.routing_per);  // session 7; older configs mean "slot"
     l.done();
   }
   {
@@ -158,6 +159,8 @@ PolicyConfig PolicyConfig::from_json(const json& j) {
   require(c.diffusion.ddim_eta >= 0 && c.diffusion.ddim_eta <= 1, "config: diffusion.ddim_eta must be in [0, 1]");
   require(c.loss.routing_override_prob >= 0 && c.loss.routing_override_prob <= 1,
           "config: loss.routing_override_prob must be in [0, 1]");
+  require(c.loss.routing_per == "slot" || c.loss.routing_per == "keypoint",
+          "config: loss.routing_per must be \"slot\" or \"keypoint\", not \"" + c.loss.routing_per + "\"");
   require(c.attention.dropout >= 0 && c.attention.dropout < 1, "config: attention.dropout must be in [0, 1)");
   return c;
 }
@@ -210,7 +213,8 @@ json PolicyConfig::to_json() const {
                {{"w_diff", loss.w_diff},
                 {"w_kp", loss.w_kp},
                 {"w_feat", loss.w_feat},
-                {"routing_override_prob", loss.routing_override_prob}}},
+                {"routing_override_prob", loss.routing_override_prob},
+                {"routing_per", loss.routing_per}}},
               {"train",
                {{"batch_size", train.batch_size},
                 {"lr", train.lr},

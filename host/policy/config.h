@@ -39,6 +39,10 @@ struct DiffusionConfig {
 struct LossConfig {
   double w_diff = 1, w_kp = 1, w_feat = 1;
   double routing_override_prob = 0.5;  // probability that a keypoint's z_i takes the override path
+  // What one routing draw covers: "slot" = one observation frame's keypoint of one camera (each
+  // frame drawn on its own); "keypoint" = a camera's keypoint in all observation frames at once,
+  // as a corrected rollout overrides a keypoint in every frame of the window.
+  std::string routing_per = "slot";
 };
 
 struct TrainConfig {

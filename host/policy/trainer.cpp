@@ -76,7 +76,17 @@ void draw_step_noise(const PolicyConfig& cfg, uint64_t seed, int64_t step, int B
   for (float& e : out.noise) e = static_cast<float>(rn.normal());
   nn::Rng rr(step_stream_seed(seed, s, StreamPurpose::kRouting));
   out.route_override.resize(static_cast<size_t>(B) * To * C * K);
-  for (uint8_t& r : out.route_override) r = rr.uniform() < cfg.loss.routing_override_prob ? 1 : 0;
+  if (cfg.loss.routing_per == "keypoint") {
+    // One draw per sample, camera and keypoint, copied to every observation frame ([B, To, C, K]).
+    const size_t CK = static_cast<size_t>(C) * K;
+    for (int b = 0; b < B; ++b)
+      for (size_t i = 0; i < CK; ++i) {
+        const uint8_t r = rr.uniform() < cfg.loss.routing_override_prob ? 1 : 0;
+        for (int o = 0; o < To; ++o) out.route_override[(static_cast<size_t>(b) * To + o) * CK + i] = r;
+      }
+  } else {
+    for (uint8_t& r : out.route_override) r = rr.uniform() < cfg.loss.routing_override_prob ? 1 : 0;
+  }
   out.dropout_seed = step_stream_seed(seed, s, StreamPurpose::kDropout);
 }
 

@@ -56,7 +56,8 @@ class BatchSchedule {
 };
 
 // The randomness of step `step` for a batch of B samples (timesteps uniform in
-// [0, train_steps), epsilon ~ N(0, 1), route_override ~ Bernoulli(routing_override_prob)).
+// [0, train_steps), epsilon ~ N(0, 1), route_override ~ Bernoulli(routing_override_prob), one
+// draw per slot or per keypoint as loss.routing_per says).
 void draw_step_noise(const PolicyConfig& cfg, uint64_t seed, int64_t step, int B, StepNoise& out);
 
 // One row of log.csv. Validation columns are NaN on rows without validation.

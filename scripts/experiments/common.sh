@@ -7,7 +7,7 @@ BUILD="${DPGA_BUILD:-build/host}"
 DPGA="$BUILD/bin/dpga"
 RUNS="${DPGA_RUNS:-runs/experiments}"
 SEEDS="${SEEDS:-0 1 2}"
-STEPS="${STEPS:-20000}"
+STEPS="${STEPS:-6000}"
 ROLLOUTS="${ROLLOUTS:-10}"
 THREADS="${THREADS:-2}"
 CONFIG="${CONFIG:-models/configs/m7.json}"
@@ -16,31 +16,50 @@ build() {
   [ -x "$DPGA" ] || { cmake -S . -B "$BUILD" -G Ninja -DCMAKE_BUILD_TYPE=Release -DDPGA_BUILD_TESTS=OFF >/dev/null &&
                       cmake --build "$BUILD" -j2 --target dpga; }
 }
-# dataset TASK -> $RUNS/data/TASK.h5 (30 expert demos at the two demo positions, oracle annotation)
+# dataset TASK -> $RUNS/data/TASK.h5: 30 expert demos at the two demo positions, oracle labels.
+#   ring: the session-6 recipe (docs/results/sim.md "Label coverage"): the pole within +-3 cm of
+#     each demo position (`--target-jitter 0.03`) and labels in every frame (the occlusion check
+#     off: training then routes the override path wherever a corrected rollout uses it);
+#   cable, particle: projected truth + 1 px click noise, LK tracking with its checks (without them
+#     the cable end drifts, docs/tracker.md "Session 6").
+# Recorded to a raw file first: an interrupted annotation leaves no unlabelled dataset behind.
 dataset() {
-  local t=$1 f="$RUNS/data/$1.h5"
+  local t=$1 f="$RUNS/data/$1.h5" rec="" ann="--click-noise 1"
+  if [ "$t" = ring ]; then rec="--target-jitter 0.03"; ann="--min-ncc 0 --drift-radius 0 --reacquire-ncc 0"; fi
   mkdir -p "$RUNS/data"
-  [ -f "$f" ] || { "$DPGA" record --task "$t" --condition demo --episodes 30 --seed 0 --out "$f.raw.h5" &&
-                   "$DPGA" annotate "$f.raw.h5" --oracle --click-noise 1 --out "$f" && rm -f "$f.raw.h5"; }
+  [ -f "$f" ] || { "$DPGA" record --task "$t" --condition demo --episodes 30 --seed 0 $rec --out "$f.raw.h5" &&
+                   "$DPGA" annotate "$f.raw.h5" --oracle $ann --out "$f" && rm -f "$f.raw.h5"; }
 }
-# train TASK VARIANT SEED -> $RUNS/TASK/VARIANT_sSEED/final.ckpt
+# train TASK VARIANT SEED -> $RUNS/TASK/VARIANT_sSEED/final.ckpt (every 10th episode held out,
+# checkpoints every 500 steps; TRAIN_THREADS (1) so that two trainings can run side by side; a
+# thread count changes the float summation order, not the recipe)
 train() {
   local d="$RUNS/$1/$2_s$3"
   [ -f "$d/final.ckpt" ] || "$DPGA" train --config "$CONFIG" --variant "$2" --data "$RUNS/data/$1.h5" --out "$d" \
-                              --steps "$STEPS" --seed "$3" $([ -f "$d/last.ckpt" ] && echo --resume)
+                              --steps "$STEPS" --seed "$3" --threads "${TRAIN_THREADS:-1}" --checkpoint-every 500 \
+                              --val-interval 0 $([ -f "$d/last.ckpt" ] && echo --resume)
 }
-# quantize TASK VARIANT SEED -> $RUNS/TASK/VARIANT_sSEED/model.dpga
+# blob TASK VARIANT SEED -> the .dpga path: the int16 U-Net for dp (its int8 U-Net misses the 0.03
+# action goal, docs/quantization.md section 3), int8 otherwise
+blob() {
+  if [ "$2" = dp ]; then echo "$RUNS/$1/$2_s$3/model_s16.dpga"; else echo "$RUNS/$1/$2_s$3/model.dpga"; fi
+}
+# quantize TASK VARIANT SEED -> blob TASK VARIANT SEED
 quantize() {
-  local d="$RUNS/$1/$2_s$3"
-  [ -f "$d/model.dpga" ] || "$DPGA" quantize --ckpt "$d/final.ckpt" --data "$RUNS/data/$1.h5" --out "$d/model.dpga"
+  local d="$RUNS/$1/$2_s$3" b extra=""
+  b=$(blob "$@")
+  if [ "$2" = dp ]; then extra="--unet-int16"; fi
+  [ -f "$b" ] || "$DPGA" quantize --ckpt "$d/final.ckpt" --data "$RUNS/data/$1.h5" --out "$b" --calib 160 --heldout 64 \
+                   $extra
 }
 # evaluate NAME TASK KIND(ckpt|dpga) VARIANT CORRECT [extra eval args...] -> $RUNS/eval/NAME/rollouts.csv
+# (the models of every seed in $SEEDS, ROLLOUTS per condition per seed)
 evaluate() {
   local name=$1 t=$2 kind=$3 v=$4 corr=$5; shift 5
   local out="$RUNS/eval/$name" files=()
   for s in $SEEDS; do
-    if [ "$kind" = dpga ]; then files+=("$RUNS/$t/${v}_s$s/model.dpga"); else files+=("$RUNS/$t/${v}_s$s/final.ckpt"); fi
+    if [ "$kind" = dpga ]; then files+=("$(blob "$t" "$v" "$s")"); else files+=("$RUNS/$t/${v}_s$s/final.ckpt"); fi
   done
-  [ -f "$out/rollouts.csv" ] || "$DPGA" eval --policy "${files[@]}" --task "$t" --rollouts "$ROLLOUTS" \
+  [ -f "$out/rollouts.csv" ] || "$DPGA" eval --policy "${files[@]}" --task "$t" --rollouts "$ROLLOUTS" --seed 0 \
                                   --threads "$THREADS" --correct "$corr" --out "$out" --quiet "$@"
 }

@@ -1,16 +1,27 @@
 #!/usr/bin/env bash
 # Table I (docs/results/sim.md): per task, DP-GA default and coord (float and quantized through
-# the target library, without / with oracle correction) and DP; 3 training seeds x 10 rollouts
-# per condition. TASKS="ring cable particle" by default; SEEDS/STEPS/ROLLOUTS override.
+# the target library, without / with oracle first-frame correction) and DP (float and target);
+# SEEDS (0 1 2) training seeds x ROLLOUTS (10) rollouts per condition, m7, STEPS (6000) steps.
+# TASKS="ring cable particle" by default; the datasets' recipes are in common.sh `dataset`.
+# TRAIN_ONLY="TASK:VARIANT:SEED ..." trains just those runs and stops (two trainings side by side).
+# Every step skips what exists, so the script resumes after an interruption.
 source "$(dirname "$0")/common.sh"
 build
+if [ -n "${TRAIN_ONLY:-}" ]; then
+  for r in $TRAIN_ONLY; do
+    IFS=: read -r t v s <<< "$r"
+    dataset "$t"
+    train "$t" "$v" "$s"
+  done
+  exit 0
+fi
 for t in ${TASKS:-ring cable particle}; do
   dataset "$t"
-  for s in $SEEDS; do
-    for v in default coord dp; do train "$t" "$v" "$s"; done
-    for v in default coord; do quantize "$t" "$v" "$s"; done
+  for v in default coord dp; do
+    for s in $SEEDS; do train "$t" "$v" "$s"; quantize "$t" "$v" "$s"; done
   done
-  evaluate "$t/dp" "$t" ckpt dp none --label DP
+  evaluate "$t/dp_float" "$t" ckpt dp none
+  evaluate "$t/dp_target" "$t" dpga dp none
   for v in default coord; do
     for c in none oracle; do
       evaluate "$t/${v}_float_$c" "$t" ckpt "$v" "$c"

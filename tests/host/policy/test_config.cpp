@@ -63,6 +63,19 @@ TEST(Config, SemanticChecks) {
   j = m7();
   j["loss"]["routing_override_prob"] = 1.5;
   EXPECT_NE(error_of(j).find("routing_override_prob"), std::string::npos);
+  j = m7();
+  j["loss"]["routing_per"] = "frame";
+  EXPECT_NE(error_of(j).find("loss.routing_per must be"), std::string::npos);
+}
+
+TEST(Config, RoutingPerIsOptionalAndRoundTrips) {
+  json j = m7();
+  j["loss"].erase("routing_per");  // configs before session 7
+  EXPECT_EQ(PolicyConfig::from_json(j).loss.routing_per, "slot");
+  j["loss"]["routing_per"] = "keypoint";
+  const PolicyConfig c = PolicyConfig::from_json(j);
+  EXPECT_EQ(c.loss.routing_per, "keypoint");
+  EXPECT_EQ(PolicyConfig::from_json(c.to_json()).loss.routing_per, "keypoint");
 }
 
 TEST(Config, Variants) {

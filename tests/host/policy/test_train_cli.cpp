@@ -133,6 +133,28 @@ TEST_F(TrainCli, SigkillAndResumeEqualsUninterrupted) {
   EXPECT_GT(ej.at("baseline_mse").get<double>(), 0.0);
 }
 
+// `--routing-per keypoint` is recorded in the checkpoint's config, changes the training (other
+// routing draws), and a resumed run keeps it without the flag, reproducing the uninterrupted run.
+TEST_F(TrainCli, RoutingPerKeypointIsRecordedAndKeptOnResume) {
+  Result a = run(train("route_full", "--routing-per keypoint"));
+  ASSERT_EQ(a.exit_code(), 0) << a.err;
+  EXPECT_EQ(policy::load_checkpoint(dir_ + "/route_full/final.ckpt").meta.at("config").at("loss").at("routing_per"),
+            "keypoint");
+  Result slot = run(train("route_slot"));
+  ASSERT_EQ(slot.exit_code(), 0) << slot.err;
+  EXPECT_NE(log_without_wall("route_full"), log_without_wall("route_slot"));
+  Result k = run(train("route_killed", "--routing-per keypoint --kill-after 6"));
+  EXPECT_TRUE(k.killed()) << "status " << k.status << " " << k.err;
+  Result r = run("train --config " + dir_ + "/tiny.json --data " + dir_ + "/tiny.h5 --out " + dir_ +
+                 "/route_killed --val-every 3 --threads 2 --quiet --resume");
+  ASSERT_EQ(r.exit_code(), 0) << r.err;
+  EXPECT_EQ(log_without_wall("route_killed"), log_without_wall("route_full"));
+  // Resuming it as the other mode is another config.
+  Result o = run("train --config " + dir_ + "/tiny.json --data " + dir_ + "/tiny.h5 --out " + dir_ +
+                 "/route_killed --val-every 3 --threads 2 --quiet --resume --routing-per slot");
+  expect_one_line_error(o, "routing_per");
+}
+
 // `dpga export`: EMA weights + metadata with the task, same offline results as the full
 // checkpoint, a quarter of the size, and it refuses to be resumed.
 TEST_F(TrainCli, ExportKeepsTheEmaWeightsAndTheTask) {
@@ -167,7 +189,8 @@ TEST_F(TrainCli, BadInputIsOneClearLine) {
                             "/bad4 --val-every 0 --quiet"),
                         "annotation");
   expect_one_line_error(run(train("bad5", "--resume")), "nothing to resume");
+  expect_one_line_error(run(train("bad6", "--routing-per frame")), "--routing-per must be slot or keypoint");
   expect_one_line_error(run("offline-eval --ckpt " + dir_ + "/none.ckpt --data " + dir_ + "/tiny.h5"), "none.ckpt");
   // No run directory was left with a checkpoint by any of these.
-  for (const char* d : {"bad1", "bad2", "bad3", "bad4", "bad5"}) EXPECT_FALSE(fs::exists(dir_ + "/" + d + "/last.ckpt")) << d;
+  for (const char* d : {"bad1", "bad2", "bad3", "bad4", "bad5", "bad6"}) EXPECT_FALSE(fs::exists(dir_ + "/" + d + "/last.ckpt")) << d;
 }

@@ -229,6 +229,44 @@ TEST(StepNoise, DeterministicPerStepAndDistributed) {
   for (int h : hits) EXPECT_GT(h, 0);
 }
 
+// routing_per "keypoint": a keypoint's route is the same in every observation frame, so "all
+// overridden" (what a rollout corrected at every keypoint feeds) is drawn with p^(C K), not
+// p^(To C K). The other streams are the slot mode's.
+TEST(StepNoise, RoutingPerKeypointSharesTheDrawAcrossFrames) {
+  PolicyConfig cfg = tiny_config();  // To = 2, C = 1, K = 2
+  cfg.loss.routing_override_prob = 0.5;
+  PolicyConfig per_keypoint = cfg;
+  per_keypoint.loss.routing_per = "keypoint";
+  const int B = 64, To = cfg.obs_horizon, CK = cfg.num_cameras() * cfg.attention.keypoints_per_camera;
+  ASSERT_EQ(To, 2);
+  int64_t all_over = 0, all_over_slot = 0, routes = 0, n = 0, frames_differ_slot = 0;
+  for (int s = 0; s < 200; ++s) {
+    StepNoise a, slot;
+    draw_step_noise(per_keypoint, 5, s, B, a);
+    draw_step_noise(cfg, 5, s, B, slot);
+    EXPECT_EQ(a.noise, slot.noise);
+    EXPECT_EQ(a.timesteps, slot.timesteps);
+    ASSERT_EQ(a.route_override.size(), static_cast<size_t>(B) * To * CK);
+    for (int b = 0; b < B; ++b) {
+      bool every = true, every_slot = true;
+      for (int i = 0; i < CK; ++i) {
+        const size_t f0 = static_cast<size_t>(b) * To * CK + i, f1 = f0 + CK;
+        EXPECT_EQ(a.route_override[f0], a.route_override[f1]);
+        frames_differ_slot += slot.route_override[f0] != slot.route_override[f1];
+        routes += a.route_override[f0], ++n;
+        every = every && a.route_override[f0] && a.route_override[f1];
+        every_slot = every_slot && slot.route_override[f0] && slot.route_override[f1];
+      }
+      all_over += every, all_over_slot += every_slot;
+    }
+  }
+  const double samples = 200.0 * B;
+  EXPECT_NEAR(routes / double(n), 0.5, 0.02);
+  EXPECT_NEAR(all_over / samples, 0.25, 0.02);        // p^(C K)
+  EXPECT_NEAR(all_over_slot / samples, 0.0625, 0.01);  // p^(To C K)
+  EXPECT_GT(frames_differ_slot, 0);
+}
+
 TEST(TrainerLog, CsvAndHistoryRoundTrip) {
   LogRow a;
   a.step = 3, a.lr = 1e-4, a.total = 0.5, a.diff = 0.25, a.kp = 0.125, a.feat = 0.125, a.grad_norm = 2, a.wall_s = 1.5;
