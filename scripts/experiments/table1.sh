@@ -2,7 +2,9 @@
 # Table I (docs/results/sim.md): per task, DP-GA default and coord (float and quantized through
 # the target library, without / with oracle first-frame correction) and DP (float and target);
 # SEEDS (0 1 2) training seeds x ROLLOUTS (10) rollouts per condition, m7, STEPS (6000) steps.
-# TASKS="ring cable particle" by default; the datasets' recipes are in common.sh `dataset`.
+# TASKS="ring cable particle", VARIANTS="default coord dp" by default; the datasets' recipes are in
+# common.sh `dataset`. Each seed's model is evaluated on its own (eval/TASK/ROW_sSEED), so a
+# table can be reported from the seeds trained so far.
 # TRAIN_ONLY="TASK:VARIANT:SEED ..." trains just those runs and stops (two trainings side by side).
 # Every step skips what exists, so the script resumes after an interruption.
 source "$(dirname "$0")/common.sh"
@@ -17,15 +19,16 @@ if [ -n "${TRAIN_ONLY:-}" ]; then
 fi
 for t in ${TASKS:-ring cable particle}; do
   dataset "$t"
-  for v in default coord dp; do
-    for s in $SEEDS; do train "$t" "$v" "$s"; quantize "$t" "$v" "$s"; done
-  done
-  evaluate "$t/dp_float" "$t" ckpt dp none
-  evaluate "$t/dp_target" "$t" dpga dp none
-  for v in default coord; do
-    for c in none oracle; do
-      evaluate "$t/${v}_float_$c" "$t" ckpt "$v" "$c"
-      evaluate "$t/${v}_target_$c" "$t" dpga "$v" "$c"
+  for v in ${VARIANTS:-default coord dp}; do
+    corrections="none oracle"
+    if [ "$v" = dp ]; then corrections=none; fi
+    for s in $SEEDS; do
+      train "$t" "$v" "$s"
+      quantize "$t" "$v" "$s"
+      for c in $corrections; do
+        evaluate_one "$t/${v}_float_${c}_s$s" "$t" ckpt "$v" "$s" "$c"
+        evaluate_one "$t/${v}_target_${c}_s$s" "$t" dpga "$v" "$s" "$c"
+      done
     done
   done
   "$DPGA" eval --report "$RUNS"/eval/"$t"/*/rollouts.csv --out "docs/results/$t"
