@@ -63,12 +63,18 @@ evaluate() {
   [ -f "$out/rollouts.csv" ] || "$DPGA" eval --policy "${files[@]}" --task "$t" --rollouts "$ROLLOUTS" --seed 0 \
                                   --threads "$THREADS" --correct "$corr" --out "$out" --quiet "$@"
 }
+# evaluate_model OUTDIR MODEL TASK CORRECT [extra eval args...] -> OUTDIR/rollouts.csv
+#   (ROLLOUTS per condition, eval seed 0, THREADS)
+evaluate_model() {
+  local out=$1 model=$2 t=$3 corr=$4; shift 4
+  [ -f "$out/rollouts.csv" ] || "$DPGA" eval --policy "$model" --task "$t" --rollouts "$ROLLOUTS" --seed 0 \
+                                  --threads "$THREADS" --correct "$corr" --out "$out" --quiet "$@"
+}
 # evaluate_one NAME TASK KIND(ckpt|dpga) VARIANT SEED CORRECT [extra eval args...]
-#   -> $RUNS/eval/NAME/rollouts.csv: one training seed's model, ROLLOUTS per condition (a table
-#   grows seed by seed; `dpga eval --report` pools the seeds' files)
+#   -> $RUNS/eval/NAME/rollouts.csv: one training seed's model (a table grows seed by seed;
+#   `dpga eval --report` pools the seeds' files)
 evaluate_one() {
   local name=$1 t=$2 kind=$3 v=$4 s=$5 corr=$6 model; shift 6
   if [ "$kind" = dpga ]; then model=$(blob "$t" "$v" "$s"); else model="$RUNS/$t/${v}_s$s/final.ckpt"; fi
-  [ -f "$RUNS/eval/$name/rollouts.csv" ] || "$DPGA" eval --policy "$model" --task "$t" --rollouts "$ROLLOUTS" --seed 0 \
-                                              --threads "$THREADS" --correct "$corr" --out "$RUNS/eval/$name" --quiet "$@"
+  evaluate_model "$RUNS/eval/$name" "$model" "$t" "$corr" "$@"
 }

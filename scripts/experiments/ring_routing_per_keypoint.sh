@@ -17,18 +17,10 @@ D="$RUNS/ring_routing_per_keypoint/default_s0"
 [ -f "$D/final.ckpt" ] || "$DPGA" train --config "$CONFIG" --variant default --data "$DATA" --out "$D" --steps 6000 \
                             --seed 0 --threads "${TRAIN_THREADS:-1}" --checkpoint-every 500 --val-interval 0 \
                             --routing-per keypoint $([ -f "$D/last.ckpt" ] && echo --resume)
-E="$RUNS/eval_routing_per_keypoint"
-for c in none oracle; do
-  [ -f "$E/ckpt_$c/rollouts.csv" ] || "$DPGA" eval --policy "$D/final.ckpt" --task ring --rollouts "$ROLLOUTS" --seed 0 \
-                                        --threads "$THREADS" --correct "$c" --label "DP-GA routing per keypoint" \
-                                        --out "$E/ckpt_$c" --quiet
-done
+E="$RUNS/eval_routing_per_keypoint" L="DP-GA routing per keypoint"
+for c in none oracle; do evaluate_model "$E/ckpt_$c" "$D/final.ckpt" ring "$c" --label "$L"; done
 [ -f "$D/model.dpga" ] || "$DPGA" quantize --ckpt "$D/final.ckpt" --data "$DATA" --out "$D/model.dpga" --calib 160 --heldout 64
-for c in none oracle; do
-  [ -f "$E/dpga_$c/rollouts.csv" ] || "$DPGA" eval --policy "$D/model.dpga" --task ring --rollouts "$ROLLOUTS" --seed 0 \
-                                        --threads "$THREADS" --correct "$c" --label "DP-GA routing per keypoint" \
-                                        --out "$E/dpga_$c" --quiet
-done
+for c in none oracle; do evaluate_model "$E/dpga_$c" "$D/model.dpga" ring "$c" --label "$L"; done
 # Beside it: the slot-routed model of the same recipe (label coverage, j3_full: float and target).
 "$DPGA" eval --report "$E"/*/rollouts.csv docs/results/ring_label_coverage/rollouts.csv \
   --out docs/results/ring_routing_per_keypoint
