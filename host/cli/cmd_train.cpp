@@ -58,8 +58,7 @@ void run_train() {
   if (*args.ckpt_opt) cfg.train.checkpoint_every = args.checkpoint_every;
   if (args.threads > 0) cfg.train.threads = args.threads;
   if (*args.routing_opt) cfg.loss.routing_per = args.routing_per;
-  require(cfg.loss.routing_per == "slot" || cfg.loss.routing_per == "keypoint",
-          "--routing-per must be slot or keypoint, not '" + cfg.loss.routing_per + "'");
+  require_routing_per(cfg.loss.routing_per, "--routing-per");
   require(cfg.train.steps > 0, "--steps must be positive");
   require(cfg.train.checkpoint_every > 0, "--checkpoint-every must be positive");
   require(cfg.train.threads > 0, "--threads must be positive");

@@ -159,10 +159,13 @@ PolicyConfig PolicyConfig::from_json(const json& j) {
   require(c.diffusion.ddim_eta >= 0 && c.diffusion.ddim_eta <= 1, "config: diffusion.ddim_eta must be in [0, 1]");
   require(c.loss.routing_override_prob >= 0 && c.loss.routing_override_prob <= 1,
           "config: loss.routing_override_prob must be in [0, 1]");
-  require(c.loss.routing_per == "slot" || c.loss.routing_per == "keypoint",
-          "config: loss.routing_per must be \"slot\" or \"keypoint\", not \"" + c.loss.routing_per + "\"");
+  require_routing_per(c.loss.routing_per, "config: loss.routing_per");
   require(c.attention.dropout >= 0 && c.attention.dropout < 1, "config: attention.dropout must be in [0, 1)");
   return c;
+}
+
+void require_routing_per(const std::string& value, const std::string& what) {
+  require(value == "slot" || value == "keypoint", what + " must be slot or keypoint, not '" + value + "'");
 }
 
 PolicyConfig PolicyConfig::load(const std::string& path) {

@@ -44,6 +44,8 @@ struct LossConfig {
   // as a corrected rollout overrides a keypoint in every frame of the window.
   std::string routing_per = "slot";
 };
+// Throws "<what> must be slot or keypoint, not '<value>'" unless value is a routing_per value.
+void require_routing_per(const std::string& value, const std::string& what);
 
 struct TrainConfig {
   int batch_size = 64;
