@@ -187,6 +187,7 @@ void run() {
       dyn.push_back(k.dynamic);
     }
     ro.selection = eval::parse_override(args.override_spec, names, dyn, first->info().cameras);
+    ro.override_spec = args.override_spec;
     for (const auto& c : args.clicks) ro.clicks.push_back(parse_click(c, names, dyn, first->info().cameras));
     // Validate explicit clicks once, before any rollout runs.
     if (!ro.clicks.empty()) {

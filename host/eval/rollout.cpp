@@ -81,9 +81,18 @@ std::string correction_name(Correction c) {
 }
 
 namespace {
-// The CSV's correction column: truth-tracked rows must not pool with tracked ones in a report.
+// The CSV's correction column: truth-tracked rows must not pool with tracked ones in a report,
+// nor a corrected subset of the keypoints with all of them ("oracle[pole_base]"; ',' -> '+'
+// keeps the CSV's columns).
 std::string correction_column(const RolloutOptions& o) {
-  return correction_name(o.correction) + (o.track_truth ? "+truth" : "");
+  std::string col = correction_name(o.correction);
+  if (o.correction != Correction::kNone && !o.override_spec.empty() && o.override_spec != "all") {
+    std::string spec = o.override_spec;
+    for (char& ch : spec)
+      if (ch == ',') ch = '+';
+    col += "[" + spec + "]";
+  }
+  return col + (o.track_truth ? "+truth" : "");
 }
 }  // namespace
 

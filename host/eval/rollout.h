@@ -54,6 +54,8 @@ struct Click {
 struct RolloutOptions {
   Correction correction = Correction::kNone;
   OverrideSelection selection;   // keypoints corrected (oracle / interactive)
+  std::string override_spec = "all";  // the --override text of `selection`, for the CSV's
+                                      // correction column (a subset is its own table row)
   std::vector<Click> clicks;     // explicit first-frame clicks (override oracle positions)
   double click_noise_px = 0;     // sigma of the Gaussian click noise (oracle)
   double track_noise_px = 0;     // sigma of noise on the keypoints fed to the model (float only)

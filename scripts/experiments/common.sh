@@ -30,6 +30,15 @@ dataset() {
   [ -f "$f" ] || { "$DPGA" record --task "$t" --condition demo --episodes 30 --seed 0 $rec --out "$f.raw.h5" &&
                    "$DPGA" annotate "$f.raw.h5" --oracle $ann --out "$f" && rm -f "$f.raw.h5"; }
 }
+# correct_keypoints TASK -> the --override selection of the corrected rows. Ring: all (its labels
+#   cover every frame, so training routes the override path wherever a rollout uses it). Cable,
+#   particle: static only, a plan not yet measured: their datasets drop the dynamic keypoint's
+#   label once the fingers / particles hide it (the checks stay on there, docs/tracker.md
+#   "Session 6"), so its override path is not trained from then on, while the target's tracker
+#   at rollout has no occlusion check and would feed a drifted override in.
+correct_keypoints() {
+  if [ "$1" = ring ]; then echo all; else echo static; fi
+}
 # train TASK VARIANT SEED -> $RUNS/TASK/VARIANT_sSEED/final.ckpt (every 10th episode held out,
 # checkpoints every 500 steps; TRAIN_THREADS (1) so that two trainings can run side by side; a
 # thread count changes the float summation order, not the recipe)

@@ -26,8 +26,9 @@ for t in ${TASKS:-ring cable particle}; do
       train "$t" "$v" "$s"
       quantize "$t" "$v" "$s"
       for c in $corrections; do
-        evaluate_one "$t/${v}_float_${c}_s$s" "$t" ckpt "$v" "$s" "$c"
-        evaluate_one "$t/${v}_target_${c}_s$s" "$t" dpga "$v" "$s" "$c"
+        sel=(); if [ "$c" = oracle ]; then sel=(--override "$(correct_keypoints "$t")"); fi
+        evaluate_one "$t/${v}_float_${c}_s$s" "$t" ckpt "$v" "$s" "$c" "${sel[@]}"
+        evaluate_one "$t/${v}_target_${c}_s$s" "$t" dpga "$v" "$s" "$c" "${sel[@]}"
       done
     done
   done

@@ -247,6 +247,10 @@ TEST_F(EvalCli, TruthTrackingStudyReplacesTheTrackerForDynamicOverrides) {
   EXPECT_GT(tracked.track_err_px, 1e-3);
   EXPECT_EQ(truth.correction, "oracle+truth");  // never pooled with the tracked rows in a report
   EXPECT_EQ(tracked.correction, "oracle");
+  // A subset of the keypoints is its own row too.
+  ro.override_spec = "ring_low,pole_base";
+  ro.selection = eval::parse_override(ro.override_spec, {"ring_low", "pole_base"}, {1, 0}, pol->info().cameras);
+  EXPECT_EQ(eval::run_rollout(*pol, spec, ro).correction, "oracle[ring_low+pole_base]");
 }
 
 namespace {
