@@ -4,5 +4,8 @@
 if(DPGA_BUILD_HOST)
   find_package(GTest REQUIRED)
   add_subdirectory(host)
+  # scripts/experiments/common.sh's guards (bash only: no build needed)
+  add_test(NAME scripts_test_experiments_common COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts/test_experiments_common.sh)
+  set_tests_properties(scripts_test_experiments_common PROPERTIES LABELS host TIMEOUT 60)
 endif()
 dpga_add_subdirs(target shared)

@@ -30,7 +30,7 @@ struct PolicyInfo {
   int obs_horizon = 0, action_horizon = 0, action_execute = 0, state_dim = 0, action_dim = 0;
   bool predicts_keypoints = false;  // default / coord / ablations (not dp, mop-*)
   bool uses_overrides = false;      // keypoint variants and mop-* (markers)
-  uint64_t training_seed = 0;
+  int64_t training_seed = -1;  // -1: not known (a .dpga does not store its training seed)
 };
 
 // One frame: per camera an H x W x 3 RGB image, and the raw state (joints [rad], gripper).

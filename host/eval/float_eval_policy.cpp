@@ -42,7 +42,8 @@ class FloatEvalPolicy : public EvalPolicy {
     info_.uses_overrides = info_.predicts_keypoints || fp_.variant() == policy::Variant::kMopBox ||
                            fp_.variant() == policy::Variant::kMopPoint;
     const auto& m = fp_.meta();
-    if (m.contains("seed") && m["seed"].is_number_unsigned()) info_.training_seed = m["seed"].get<uint64_t>();
+    if (m.contains("seed") && m["seed"].is_number_unsigned())
+      info_.training_seed = static_cast<int64_t>(m["seed"].get<uint64_t>());
     // An exported checkpoint states its task; otherwise it names its dataset, which knows it.
     if (m.contains("task") && m["task"].is_string()) {
       info_.task = m["task"].get<std::string>();

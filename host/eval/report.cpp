@@ -90,7 +90,8 @@ std::string format_csv(const std::vector<CsvRow>& rows) {
   for (const CsvRow& r : rows) {
     char wall[32];
     std::snprintf(wall, sizeof wall, "%.3f", r.wall_s);
-    o << clean(r.label) << ',' << clean(r.model) << ',' << r.kind << ',' << r.variant << ',' << r.training_seed << ','
+    o << clean(r.label) << ',' << clean(r.model) << ',' << r.kind << ',' << r.variant << ','
+      << (r.training_seed >= 0 ? std::to_string(r.training_seed) : std::string()) << ','
       << r.task << ',' << r.condition << ',' << r.world_idx << ',' << r.rollout << ',' << r.correction << ','
       << (r.success ? 1 : 0) << ',' << r.steps << ',' << r.lost_track_frames << ','
       << (r.diagnostics ? (r.subgoal ? "1" : "0") : "") << ','
@@ -120,7 +121,7 @@ std::vector<CsvRow> parse_csv(const std::string& text, const std::string& origin
       r.model = f[1];
       r.kind = f[2];
       r.variant = f[3];
-      r.training_seed = std::stoull(f[4]);
+      r.training_seed = f[4].empty() ? -1 : std::stoll(f[4]);
       r.task = f[5];
       r.condition = f[6];
       r.world_idx = std::stoi(f[7]);
@@ -197,8 +198,8 @@ std::vector<TableRow> summarize(const std::vector<CsvRow>& rows) {
         mean = 0;
         for (double x : rates) mean += x;
         mean /= rates.size();
-        sd = 0;
-        if (rates.size() > 1) {
+        if (rates.size() > 1) {  // one seed has no spread over seeds: NaN, printed without "±"
+          sd = 0;
           for (double x : rates) sd += (x - mean) * (x - mean);
           sd = std::sqrt(sd / (rates.size() - 1));
         }
@@ -223,6 +224,8 @@ std::string format_table(const std::vector<TableRow>& table, const std::string& 
       char buf[64];
       if (std::isnan(t.mean[c]))
         std::snprintf(buf, sizeof buf, " - |");
+      else if (std::isnan(t.stddev[c]))
+        std::snprintf(buf, sizeof buf, " %.1f (n=%d) |", t.mean[c], t.rollouts[c]);
       else
         std::snprintf(buf, sizeof buf, " %.1f ± %.1f (n=%d) |", t.mean[c], t.stddev[c], t.rollouts[c]);
       o << buf;

@@ -15,7 +15,7 @@ struct CsvRow {
   std::string label;      // the table's "Policy" column (e.g. "DP-GA", "DP")
   std::string model;      // checkpoint / blob path (one per training seed)
   std::string kind, variant, task, condition, correction;
-  uint64_t training_seed = 0;
+  int64_t training_seed = -1;  // -1 (empty field): not known, e.g. a .dpga row
   int world_idx = 0, rollout = 0, steps = 0, lost_track_frames = 0;
   bool success = false;
   bool diagnostics = false;                                    // the columns below were recorded

@@ -416,6 +416,13 @@ std::vector<RolloutResult> run_rollouts(const std::vector<std::string>& paths, c
   std::vector<RolloutResult> results(specs.size());
   int done = 0, ok = 0;
   if (threads == 1) {
+    // One OpenMP thread, as in the workers: a rollout's float numbers then do not depend on the
+    // machine's core count (OMP_NUM_THREADS) or on --threads.
+    struct OmpThreads {  // restored on return and on a throw
+      int saved = omp_get_max_threads();
+      OmpThreads() { omp_set_num_threads(1); }
+      ~OmpThreads() { omp_set_num_threads(saved); }
+    } one_thread;
     std::vector<std::unique_ptr<EvalPolicy>> pol(paths.size());
     for (size_t i = 0; i < specs.size(); ++i) {
       const int p = specs[i].policy_index;

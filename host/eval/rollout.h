@@ -72,7 +72,7 @@ struct RolloutOptions {
 struct RolloutResult {
   RolloutSpec spec;
   std::string policy_path, kind, variant, correction;
-  uint64_t training_seed = 0;
+  int64_t training_seed = -1;  // PolicyInfo::training_seed
   bool success = false;
   int steps = 0;
   int lost_track_frames = 0;

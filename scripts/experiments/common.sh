@@ -1,5 +1,7 @@
 # Shared helpers of the experiment scripts (sourced). Every step skips what already exists, so a
-# script can be re-run after an interruption and resumes.
+# script can be re-run after an interruption and resumes; a training or an evaluation also leaves
+# the arguments it ran with (the model's checksum for an evaluation) in its folder and refuses to
+# reuse an output made with others (`same_run`).
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
 cd "$ROOT"
@@ -15,6 +17,17 @@ CONFIG="${CONFIG:-models/configs/m7.json}"
 build() {
   [ -x "$DPGA" ] || { cmake -S . -B "$BUILD" -G Ninja -DCMAKE_BUILD_TYPE=Release -DDPGA_BUILD_TESTS=OFF >/dev/null &&
                       cmake --build "$BUILD" -j2 --target dpga; }
+}
+# same_run DIR STAMP: true if DIR holds nothing made with other arguments (records STAMP in
+#   DIR/run.args when it has none: a folder from before the stamps is taken as it is); else one
+#   error line and the script stops, so a changed STEPS, recipe or model never reuses stale output.
+same_run() {
+  local f="$1/run.args"
+  mkdir -p "$1"
+  if [ ! -f "$f" ]; then printf '%s\n' "$2" > "$f"; return 0; fi
+  [ "$(cat "$f")" = "$2" ] && return 0
+  echo "error: $1 was made with other arguments ($(cat "$f")) than now ($2); remove it to redo it" >&2
+  exit 1
 }
 # dataset TASK -> $RUNS/data/TASK.h5: 30 expert demos at the two demo positions, oracle labels.
 #   ring: the session-6 recipe (docs/results/sim.md "Label coverage"): the pole within +-3 cm of
@@ -44,6 +57,7 @@ correct_keypoints() {
 # thread count changes the float summation order, not the recipe)
 train() {
   local d="$RUNS/$1/$2_s$3"
+  same_run "$d" "train --config $CONFIG --variant $2 --data $RUNS/data/$1.h5 --steps $STEPS --seed $3"
   [ -f "$d/final.ckpt" ] || "$DPGA" train --config "$CONFIG" --variant "$2" --data "$RUNS/data/$1.h5" --out "$d" \
                               --steps "$STEPS" --seed "$3" --threads "${TRAIN_THREADS:-1}" --checkpoint-every 500 \
                               --val-interval 0 $([ -f "$d/last.ckpt" ] && echo --resume)
@@ -58,7 +72,8 @@ quantize() {
   local d="$RUNS/$1/$2_s$3" b extra=""
   b=$(blob "$@")
   if [ "$2" = dp ]; then extra="--unet-int16"; fi
-  [ -f "$b" ] || "$DPGA" quantize --ckpt "$d/final.ckpt" --data "$RUNS/data/$1.h5" --out "$b" --calib 160 --heldout 64 \
+  # a checkpoint newer than its blob (retrained) is quantized again
+  [ -f "$b" ] && [ "$b" -nt "$d/final.ckpt" ] || "$DPGA" quantize --ckpt "$d/final.ckpt" --data "$RUNS/data/$1.h5" --out "$b" --calib 160 --heldout 64 \
                    $extra
 }
 # evaluate NAME TASK KIND(ckpt|dpga) VARIANT CORRECT [extra eval args...] -> $RUNS/eval/NAME/rollouts.csv
@@ -76,6 +91,7 @@ evaluate() {
 #   (ROLLOUTS per condition, eval seed 0, THREADS)
 evaluate_model() {
   local out=$1 model=$2 t=$3 corr=$4; shift 4
+  same_run "$out" "eval --policy $model ($(sha256sum < "$model" | cut -c1-16)) --task $t --rollouts $ROLLOUTS --seed 0 --correct $corr $*"
   [ -f "$out/rollouts.csv" ] || "$DPGA" eval --policy "$model" --task "$t" --rollouts "$ROLLOUTS" --seed 0 \
                                   --threads "$THREADS" --correct "$corr" --out "$out" --quiet "$@"
 }

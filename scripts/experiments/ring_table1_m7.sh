@@ -7,7 +7,8 @@
 #   --calib 160 --heldout 64), trained here at --threads 1 (the shipped run used 2 threads; a
 #   thread count changes the float summation order, not the recipe);
 #   DP = m7 dp, 6000 steps, int16 U-Net (ring_dp_seed0.sh's recipe), for DP_SEEDS (default "0").
-# Every step skips what exists, so the script resumes after an interruption.
+# Every step skips what exists, so the script resumes after an interruption. Its runs live in
+# $RUNS/ring_m7/ (session 4 wrote them to $RUNS/ring/, where table1.sh now keeps its own).
 source "$(dirname "$0")/common.sh"
 build
 ROLLOUTS=${ROLLOUTS:-10}
@@ -18,7 +19,7 @@ DATA="$RUNS/ring30.h5"
 resume() { [ -f "$1/last.ckpt" ] && echo --resume; true; }
 ckpts=(models/m7_ring.ckpt) blobs=(models/m7_ring.dpga)
 for s in 1 2; do
-  D="$RUNS/ring/default_s$s"
+  D="$RUNS/ring_m7/default_s$s"
   [ -f "$D/final.ckpt" ] || "$DPGA" train --config "$CONFIG" --variant default --data "$DATA" --out "$D" --steps 8000 \
                               --seed "$s" --threads 1 --checkpoint-every 500 --val-interval 0 $(resume "$D")
   [ -f "$D/model.dpga" ] || "$DPGA" quantize --ckpt "$D/final.ckpt" --data "$DATA" --out "$D/model.dpga" \
@@ -27,7 +28,7 @@ for s in 1 2; do
 done
 dp_ckpts=() dp_blobs=()
 for s in $DP_SEEDS; do
-  D="$RUNS/ring/dp_s$s"
+  D="$RUNS/ring_m7/dp_s$s"
   [ -f "$D/final.ckpt" ] || "$DPGA" train --config "$CONFIG" --variant dp --data "$DATA" --out "$D" --steps 6000 \
                               --seed "$s" --threads 1 --val-interval 0 $(resume "$D")
   [ -f "$D/model_s16.dpga" ] || "$DPGA" quantize --ckpt "$D/final.ckpt" --data "$DATA" --out "$D/model_s16.dpga" \

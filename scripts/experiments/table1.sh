@@ -19,6 +19,7 @@ if [ -n "${TRAIN_ONLY:-}" ]; then
 fi
 for t in ${TASKS:-ring cable particle}; do
   dataset "$t"
+  csvs=()  # the rows of this run only (not whatever else lies in eval/TASK)
   for v in ${VARIANTS:-default coord dp}; do
     corrections="none oracle"
     if [ "$v" = dp ]; then corrections=none; fi
@@ -29,8 +30,9 @@ for t in ${TASKS:-ring cable particle}; do
         sel=(); if [ "$c" = oracle ]; then sel=(--override "$(correct_keypoints "$t")"); fi
         evaluate_one "$t/${v}_float_${c}_s$s" "$t" ckpt "$v" "$s" "$c" "${sel[@]}"
         evaluate_one "$t/${v}_target_${c}_s$s" "$t" dpga "$v" "$s" "$c" "${sel[@]}"
+        csvs+=("$RUNS/eval/$t/${v}_float_${c}_s$s/rollouts.csv" "$RUNS/eval/$t/${v}_target_${c}_s$s/rollouts.csv")
       done
     done
   done
-  "$DPGA" eval --report "$RUNS"/eval/"$t"/*/rollouts.csv --out "docs/results/$t"
+  "$DPGA" eval --report "${csvs[@]}" --out "docs/results/$t"
 done

@@ -459,6 +459,12 @@ TEST(Report, TableMeanStdOverSeedsAndCsvRoundTrip) {
   EXPECT_NEAR(t[0].stddev[0], std::sqrt(2 * 25.0 * 25.0), 1e-9);
   EXPECT_TRUE(std::isnan(t[0].mean[1]));
   EXPECT_NE(eval::format_table(t, "ring").find("50.0 ± 35.4 (n=8)"), std::string::npos);
+  // One training seed has no spread over seeds: no "± 0.0".
+  auto one = eval::summarize(old);
+  ASSERT_EQ(one.size(), 1u);
+  EXPECT_TRUE(std::isnan(one[0].stddev[0]));
+  EXPECT_NE(eval::format_table(one, "ring").find("| 1 | 100.0 (n=1) | - |"), std::string::npos)
+      << eval::format_table(one, "ring");
   EXPECT_THROW(eval::parse_csv("nope\n", "mem"), Error);
 }
 
@@ -476,6 +482,11 @@ TEST_F(EvalCli, TargetLibraryInTheLoopReproducible) {
   const std::string ta = test::read_text(dir_ + "/tq_a/table.md");
   EXPECT_NE(ta.find("| DP-GA | default | target | oracle | 1 |"), std::string::npos) << ta;
   EXPECT_EQ(ta, test::read_text(dir_ + "/tq_b/table.md"));
+  // A .dpga does not store its training seed: the CSV leaves the field empty rather than say 0.
+  const auto rows = eval::read_csv(dir_ + "/tq_a/rollouts.csv");
+  ASSERT_FALSE(rows.empty());
+  EXPECT_EQ(rows[0].training_seed, -1);
+  EXPECT_NE(test::read_text(dir_ + "/tq_a/rollouts.csv").find(",target,default,,ring,"), std::string::npos);
   EXPECT_EQ(without_wall_column(test::read_text(dir_ + "/tq_a/rollouts.csv")),
             without_wall_column(test::read_text(dir_ + "/tq_b/rollouts.csv")));
   // The blob stores its task: evaluating it on another task is refused.
