@@ -27,7 +27,9 @@ std::string task = "ring", condition = "demo", out, video_dir, cameras = "front"
 int episodes = 30, width = 128, height = 96, world = -1;
 double target_jitter = 0, grasp_jitter = 0;
 uint64_t seed = 0;
-bool json_out = false;
+bool json_out = false, successful_only = false;
+// --successful-only: failed attempts per episode slot before giving up
+constexpr int kMaxAttempts = 10;
 
 std::vector<std::string> split_commas(const std::string& s) {
   std::vector<std::string> v;
@@ -60,7 +62,7 @@ void run() {
   }
   data::DatasetWriter writer(out);
   Progress bar("record " + task + "/" + condition, episodes, true);
-  int ok = 0;
+  int ok = 0, discarded = 0;
   double sim_s = 0;
   int64_t frames = 0;
   nlohmann::json per = nlohmann::json::array();
@@ -75,7 +77,13 @@ void run() {
     req.env = env_opt;
     req.grasp_jitter_deg = grasp_jitter;
     double s = 0;
-    data::Episode ep = sim::record_expert_episode(req, &s);
+    int attempts = 1;
+    // Retries of slot e use seeds seed + e + a * episodes: disjoint from every slot's first try.
+    data::Episode ep = successful_only
+                           ? sim::record_successful_episode(req, kMaxAttempts, static_cast<uint64_t>(episodes),
+                                                            sim::record_expert_episode, &attempts, &s)
+                           : sim::record_expert_episode(req, &s);
+    discarded += attempts - 1;
     data::fill_projected_truth(ep);
     sim_s += s;
     frames += ep.num_steps();
@@ -88,8 +96,8 @@ void run() {
                       ep.cameras[c].name.c_str());
         data::write_episode_video(ep, static_cast<int>(c), (fs::path(video_dir) / name).string());
       }
-    per.push_back({{"episode", e}, {"world_idx", req.world_idx}, {"seed", req.seed}, {"success", ep.success},
-                   {"steps", ep.num_steps()}, {"target", {ep.target_x, ep.target_y}}});
+    per.push_back({{"episode", e}, {"world_idx", req.world_idx}, {"seed", ep.seed}, {"attempts", attempts},
+                   {"success", ep.success}, {"steps", ep.num_steps()}, {"target", {ep.target_x, ep.target_y}}});
     bar.update(e + 1, "success " + std::to_string(ok) + "/" + std::to_string(e + 1));
   }
   writer.commit();
@@ -98,12 +106,13 @@ void run() {
   const double rate = static_cast<double>(ok) / episodes;
   if (json_out) {
     nlohmann::json j = {{"task", task}, {"condition", condition}, {"episodes", episodes}, {"successes", ok},
-                        {"success_rate", rate}, {"out", out}, {"frames", frames}, {"sim_seconds", sim_s},
+                        {"success_rate", rate}, {"discarded_failures", discarded}, {"out", out}, {"frames", frames}, {"sim_seconds", sim_s},
                         {"wall_seconds", wall}, {"per_episode", per}};
     std::printf("%s\n", j.dump(2).c_str());
   } else {
     std::printf("%s %s: %d/%d successful (%.1f%%), %lld frames, wrote %s\n", task.c_str(), condition.c_str(), ok,
                 episodes, 100.0 * rate, static_cast<long long>(frames), out.c_str());
+    if (successful_only) std::printf("  --successful-only: %d failed attempts discarded\n", discarded);
   }
 }
 
@@ -111,6 +120,9 @@ Command record_command("record", "run the scripted expert in ODE and write an HD
   app.add_option("--task", task, "ring | cable | particle")->required();
   app.add_option("--condition", condition, "demo (training split) | id | pos-ood | app-ood | pos-app-ood");
   app.add_option("--episodes", episodes, "number of episodes (default 30)");
+  app.add_flag("--successful-only", successful_only,
+               "keep only successful demonstrations: a failed episode is recorded again at the same world with "
+               "seed + episodes, + 2 * episodes, ... (at most 10 tries, then an error)");
   app.add_option("--seed", seed, "seed of episode 0 (episode e uses seed + e)");
   app.add_option("--world", world, "fixed world_idx (default: the split described in --help)");
   app.add_option("--out", out, "output .h5 file")->required();

@@ -4,6 +4,7 @@
 #include <cstring>
 
 #include "sim/expert.h"
+#include "util/error.h"
 
 namespace dpga::sim {
 
@@ -60,6 +61,25 @@ data::Episode record_expert_episode(const EpisodeRequest& req, double* sim_secon
   ep.success = env.success();
   if (sim_seconds) *sim_seconds = env.time();
   return ep;
+}
+
+data::Episode record_successful_episode(EpisodeRequest req, int max_attempts, uint64_t seed_stride,
+                                        const EpisodeRecorder& record, int* attempts, double* sim_seconds) {
+  require(max_attempts >= 1, "record_successful_episode: max_attempts must be >= 1");
+  const uint64_t seed0 = req.seed;
+  double total_s = 0;
+  for (int a = 0; a < max_attempts; ++a) {
+    req.seed = seed0 + static_cast<uint64_t>(a) * seed_stride;
+    double s = 0;
+    data::Episode ep = record(req, &s);
+    total_s += s;
+    if (attempts) *attempts = a + 1;
+    if (sim_seconds) *sim_seconds = total_s;
+    if (ep.success) return ep;
+  }
+  throw Error("the " + req.task + " expert failed " + std::to_string(max_attempts) + " times at world " +
+              std::to_string(req.world_idx) + " (seeds " + std::to_string(seed0) + " + k * " +
+              std::to_string(seed_stride) + ")");
 }
 
 }  // namespace dpga::sim

@@ -35,12 +35,15 @@ same_run() {
 #     off: training then routes the override path wherever a corrected rollout uses it);
 #   cable, particle: projected truth + 1 px click noise, LK tracking with its checks (without them
 #     the cable end drifts, docs/tracker.md "Session 6").
-# Recorded to a raw file first: an interrupted annotation leaves no unlabelled dataset behind.
+# Only successful demonstrations (`record --successful-only`; Ring's 30 all succeed at seed 0, so
+# its dataset is the one recorded before the flag). Recorded to a raw file first: an interrupted
+# annotation leaves no unlabelled dataset behind.
 dataset() {
   local t=$1 f="$RUNS/data/$1.h5" rec="" ann="--click-noise 1"
   if [ "$t" = ring ]; then rec="--target-jitter 0.03"; ann="--min-ncc 0 --drift-radius 0 --reacquire-ncc 0"; fi
   mkdir -p "$RUNS/data"
-  [ -f "$f" ] || { "$DPGA" record --task "$t" --condition demo --episodes 30 --seed 0 $rec --out "$f.raw.h5" &&
+  [ -f "$f" ] || { "$DPGA" record --task "$t" --condition demo --episodes 30 --seed 0 --successful-only $rec \
+                     --out "$f.raw.h5" &&
                    "$DPGA" annotate "$f.raw.h5" --oracle $ann --out "$f" && rm -f "$f.raw.h5"; }
 }
 # correct_keypoints TASK -> the --override selection of the corrected rows. Ring: all (its labels

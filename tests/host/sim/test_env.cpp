@@ -235,3 +235,42 @@ TEST(Record, DemoSplitIsHalfAndHalf) {
   EXPECT_EQ(a, 15);
   EXPECT_EQ(world_for_episode(Condition::Id, 13, 30), 3);
 }
+
+// --successful-only: a failed slot is recorded again at the same world with seed + k * stride;
+// after max_attempts failures the error names the world. The recorder here stands in for the
+// expert so that failures happen on chosen seeds (the scripted expert rarely fails).
+TEST(Record, SuccessfulEpisodeRetriesWithStridedSeedsAtTheSameWorld) {
+  std::vector<uint64_t> seeds;
+  std::vector<int> worlds;
+  const EpisodeRecorder fails_below_70 = [&](const EpisodeRequest& r, double* s) {
+    seeds.push_back(r.seed);
+    worlds.push_back(r.world_idx);
+    if (s) *s = 1.5;
+    dpga::data::Episode ep;
+    ep.seed = r.seed;
+    ep.success = r.seed >= 70;
+    return ep;
+  };
+  EpisodeRequest req;
+  req.task = "cable";
+  req.world_idx = 1;
+  req.seed = 7;
+  int attempts = 0;
+  double sim_s = 0;
+  const dpga::data::Episode ep = record_successful_episode(req, 10, 30, fails_below_70, &attempts, &sim_s);
+  EXPECT_TRUE(ep.success);
+  EXPECT_EQ(ep.seed, 97u);
+  EXPECT_EQ(attempts, 4);
+  EXPECT_DOUBLE_EQ(sim_s, 6.0);
+  EXPECT_EQ(seeds, (std::vector<uint64_t>{7, 37, 67, 97}));
+  EXPECT_EQ(worlds, (std::vector<int>{1, 1, 1, 1}));
+  seeds.clear();
+  try {
+    record_successful_episode(req, 3, 30, fails_below_70, &attempts);
+    ADD_FAILURE() << "three failures must throw";
+  } catch (const dpga::Error& e) {
+    EXPECT_NE(std::string(e.what()).find("failed 3 times at world 1"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(seeds.size(), 3u);
+  EXPECT_EQ(attempts, 3);
+}
