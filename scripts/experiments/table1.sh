@@ -3,8 +3,9 @@
 # the target library, without / with oracle first-frame correction) and DP (float and target);
 # SEEDS (0 1 2) training seeds x ROLLOUTS (10) rollouts per condition, m7, STEPS (6000) steps.
 # TASKS="ring cable particle", VARIANTS="default coord dp" by default; the datasets' recipes are in
-# common.sh `dataset`. Each seed's model is evaluated on its own (eval/TASK/ROW_sSEED), so a
-# table can be reported from the seeds trained so far.
+# common.sh `dataset`. Each seed's model is evaluated on its own (eval/TASK/ROW_sSEED), and the
+# report pools exactly the rows of this call's TASKS x VARIANTS x SEEDS; EVAL_ONLY=1 skips the
+# runs not trained yet (no final.ckpt) instead of training them: a table of the seeds so far.
 # TRAIN_ONLY="TASK:VARIANT:SEED ..." trains just those runs and stops (two trainings side by side).
 # Every step skips what exists, so the script resumes after an interruption.
 source "$(dirname "$0")/common.sh"
@@ -24,6 +25,7 @@ for t in ${TASKS:-ring cable particle}; do
     corrections="none oracle"
     if [ "$v" = dp ]; then corrections=none; fi
     for s in $SEEDS; do
+      if [ -n "${EVAL_ONLY:-}" ] && [ ! -f "$RUNS/$t/${v}_s$s/final.ckpt" ]; then continue; fi
       train "$t" "$v" "$s"
       quantize "$t" "$v" "$s"
       for c in $corrections; do
@@ -34,5 +36,6 @@ for t in ${TASKS:-ring cable particle}; do
       done
     done
   done
+  if [ ${#csvs[@]} -eq 0 ]; then echo "table1: nothing trained yet for $t"; continue; fi
   "$DPGA" eval --report "${csvs[@]}" --out "docs/results/$t"
 done
