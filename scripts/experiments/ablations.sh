@@ -1,13 +1,36 @@
 #!/usr/bin/env bash
-# Ring ablations and marker baselines: no-routing, no-attn-sup (with and without correction),
-# MOP-Box / MOP-Point (the markers are drawn at the corrected + tracked keypoints).
+# Ring ablations and marker baselines (issue 5 acceptance 4; docs/results/sim.md): no-routing and
+# no-attn-sup without and with oracle correction, MOP-Box / MOP-Point with it (the markers are
+# drawn at the corrected + tracked keypoints), next to DP-GA default, on Table I's Ring recipe
+# (common.sh `dataset` / `train`: same data, 6000 steps, SEEDS). Float checkpoints, 10 rollouts
+# per condition per seed; each seed's model is evaluated on its own, and the default rows are
+# table1.sh's own evaluations (the same folders) when DPGA_RUNS is the same.
+# TRAIN_ONLY="VARIANT:SEED ..." trains just those runs and stops (two side by side);
+# EVAL_ONLY=1 skips the runs not trained yet: a table of the seeds so far.
 source "$(dirname "$0")/common.sh"
 build
 t=ring
 dataset $t
-for s in $SEEDS; do for v in default no-routing no-attn-sup mop-box mop-point; do train $t $v "$s"; done; done
-for v in default no-routing no-attn-sup; do
-  for c in none oracle; do evaluate "ablations/${v}_$c" $t ckpt $v $c; done
+if [ -n "${TRAIN_ONLY:-}" ]; then
+  for r in $TRAIN_ONLY; do
+    IFS=: read -r v s <<< "$r"
+    train $t "$v" "$s"
+  done
+  exit 0
+fi
+csvs=()
+for v in ${VARIANTS:-default no-routing no-attn-sup mop-box mop-point}; do
+  corrections="none oracle"
+  case $v in mop-*) corrections=oracle ;; esac  # a marker baseline is its prompt (label MOP)
+  for s in $SEEDS; do
+    if [ -n "${EVAL_ONLY:-}" ] && [ ! -f "$RUNS/$t/${v}_s$s/final.ckpt" ]; then continue; fi
+    train $t "$v" "$s"
+    for c in $corrections; do
+      sel=(); if [ "$c" = oracle ]; then sel=(--override "$(correct_keypoints $t)"); fi  # as table1.sh
+      evaluate_one "$t/${v}_float_${c}_s$s" $t ckpt "$v" "$s" "$c" "${sel[@]}"
+      csvs+=("$RUNS/eval/$t/${v}_float_${c}_s$s/rollouts.csv")
+    done
+  done
 done
-for v in mop-box mop-point; do evaluate "ablations/${v}_oracle" $t ckpt $v oracle --label MOP; done
-"$DPGA" eval --report "$RUNS"/eval/ablations/*/rollouts.csv --out docs/results/ring_ablations
+if [ ${#csvs[@]} -eq 0 ]; then echo "ablations: nothing trained yet"; exit 0; fi
+"$DPGA" eval --report "${csvs[@]}" --out docs/results/ring_ablations
