@@ -63,7 +63,7 @@ void run() {
   const std::string th = " --threads " + std::to_string(args.threads);
   stage("record " + std::to_string(episodes) + " Ring demonstrations",
         bin + " record --task ring --condition demo --episodes " + std::to_string(episodes) + " --seed 0 --out " + o +
-            "/data/raw.h5 --target-jitter 0.03",
+            "/data/raw.h5 --target-jitter 0.03 --successful-only",
         o + "/data/raw.h5");
   // The Ring recipe of docs/results/sim.md "Label coverage": the pole within +-3 cm of each demo
   // position, and labels in every frame (no occlusion check), so that training routes the override
