@@ -172,6 +172,88 @@ inline int64_t dot_s16_s8(const int16_t* x, const int8_t* w, int32_t n) {
   return acc;
 }
 
+#if defined(DPGA_KERNELS_SIMD32)
+// The 4x1 loop of dot4_s16_s8: `groups` groups of 4 int16 x (at x) against 4 int8 weight rows
+// (w, then w + rs1 + 4, w + rs2 + 4, w + rs3 + 4: offsets relative to the row-0 pointer after its
+// post-increment); acc = {row 0, ..., row 3}. Per group the 4 x are loaded (two LDR: x may be
+// only halfword-aligned, which LDRD does not take) and re-paired (x0, x2), (x1, x3) once (two
+// PKH), then each row takes one LDR, two SXTB16 and two SMLAD: 24 instructions per 16 MACs,
+// two groups per loop test. 14 registers: the whole file set but sp and pc.
+#define DPGA_KERNELS_DOT4X1_ROW(acc, load)            \
+  load                                                \
+  "sxtb16 %[x0], %[q]\n\t"                            \
+  "sxtb16 %[q], %[q], ror #8\n\t"                     \
+  "smlad %[" acc "], %[t], %[x0], %[" acc "]\n\t"     \
+  "smlad %[" acc "], %[x1], %[q], %[" acc "]\n\t"
+#define DPGA_KERNELS_DOT4X1_GROUP                                                                          \
+  "ldr %[x0], [%[xp]], #4\n\t"                                                                          \
+  "ldr %[x1], [%[xp]], #4\n\t"                                                                          \
+  "pkhbt %[t], %[x0], %[x1], lsl #16\n\t"                                                               \
+  "pkhtb %[x1], %[x1], %[x0], asr #16\n\t" DPGA_KERNELS_DOT4X1_ROW("a0", "ldr %[q], [%[wp]], #4\n\t") \
+      DPGA_KERNELS_DOT4X1_ROW("a1", "ldr %[q], [%[wp], %[rs1]]\n\t")                                    \
+          DPGA_KERNELS_DOT4X1_ROW("a2", "ldr %[q], [%[wp], %[rs2]]\n\t")                                \
+              DPGA_KERNELS_DOT4X1_ROW("a3", "ldr %[q], [%[wp], %[rs3]]\n\t")
+#define DPGA_KERNELS_DOT4X1_OPERANDS                                                                        \
+  : [a0] "+r"(a0), [a1] "+r"(a1), [a2] "+r"(a2), [a3] "+r"(a3), [xp] "+r"(xp), [wp] "+r"(wp), [x0] "=&r"(x0), \
+    [x1] "=&r"(x1), [q] "=&r"(q), [t] "=&r"(t)                                                               \
+  : [rs1] "r"(rs1), [rs2] "r"(rs2), [rs3] "r"(rs3), [end] "r"(end)                                          \
+  : "cc", "memory"
+
+inline void dot4x1_groups(const int16_t* x, int32_t groups, const int8_t* w, int32_t w_stride, int32_t acc[4]) {
+  int32_t a0 = acc[0], a1 = acc[1], a2 = acc[2], a3 = acc[3];
+  const int16_t* xp = x;
+  const int8_t* wp = w;
+  const int16_t* const end = x + 4 * groups;
+  const int32_t rs1 = w_stride - 4, rs2 = 2 * w_stride - 4, rs3 = 3 * w_stride - 4;
+  uint32_t x0, x1, q, t;
+  if ((groups & 1) != 0) __asm__ volatile(DPGA_KERNELS_DOT4X1_GROUP DPGA_KERNELS_DOT4X1_OPERANDS);
+  if (groups > 1)
+    __asm__ volatile("1:\n\t" DPGA_KERNELS_DOT4X1_GROUP DPGA_KERNELS_DOT4X1_GROUP
+                     "cmp %[xp], %[end]\n\t"
+                     "bne 1b\n\t" DPGA_KERNELS_DOT4X1_OPERANDS);
+  acc[0] = a0;
+  acc[1] = a1;
+  acc[2] = a2;
+  acc[3] = a3;
+}
+#undef DPGA_KERNELS_DOT4X1_ROW
+#undef DPGA_KERNELS_DOT4X1_GROUP
+#undef DPGA_KERNELS_DOT4X1_OPERANDS
+#endif
+
+// dot_s16_s8 of one x run against the weight rows of 4 output channels (w, w + w_stride,
+// w + 2 w_stride, w + 3 w_stride): acc[r] += sum x[i] w_r[i], each row summed exactly as
+// dot_s16_s8 sums it (int32 partials over the same 508-term chunks, each added to its int64), so
+// the results are the same integers. On Arm each 4 x values are loaded and re-paired once for
+// the 4 rows (dot4x1_groups); the chunk's last n % 4 terms (only the last chunk has any) one by one.
+inline void dot4_s16_s8(const int16_t* x, const int8_t* w, int32_t w_stride, int32_t n, int64_t acc[4]) {
+  const int8_t* const w0 = w;
+  const int8_t* const w1 = w + w_stride;
+  const int8_t* const w2 = w1 + w_stride;
+  const int8_t* const w3 = w2 + w_stride;
+  for (int32_t c0 = 0; c0 < n; c0 += 508) {
+    const int32_t c1 = n - c0 < 508 ? n : c0 + 508;
+    int32_t p[4] = {0, 0, 0, 0};
+    int32_t i = c0;
+#if defined(DPGA_KERNELS_SIMD32)
+    const int32_t groups = (c1 - c0) / 4;
+    if (groups > 0) dot4x1_groups(x + c0, groups, w + c0, w_stride, p);
+    i += 4 * groups;
+#endif
+    for (; i < c1; ++i) {
+      const int32_t xi = x[i];
+      p[0] += xi * w0[i];
+      p[1] += xi * w1[i];
+      p[2] += xi * w2[i];
+      p[3] += xi * w3[i];
+    }
+    acc[0] += p[0];
+    acc[1] += p[1];
+    acc[2] += p[2];
+    acc[3] += p[3];
+  }
+}
+
 }  // namespace detail
 }  // namespace kernels
 }  // namespace dpga
