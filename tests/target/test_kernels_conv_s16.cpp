@@ -1,5 +1,5 @@
-// The int16-input conv1d (target/src/kernels/conv.cpp, conv1d_s16_s8 / conv1d_s16_s16) in its
-// two forms: the reference loop (one exact dot_s16_s8 per output and channel) and the output
+// The int16-input conv1d (target/src/kernels/conv.cpp, conv1d_s16_s8 / conv1d_s16_s16; and the
+// transposed conv1d of wide.cpp, conv_transpose1d_s16) in its two forms: the reference loop (one exact dot_s16_s8 per output and channel) and the output
 // channels tiled by 4 (detail::dot4_s16_s8; the Arm DSP path: its SMLAD inner loop runs on
 // Cortex-M and armhf, the same tiling with a plain inner loop elsewhere). Both against a naive
 // int64 loop written from docs/fixed-point.md (conv1d_s16_s8) and against each other, on the
@@ -176,12 +176,82 @@ void test_conv() {
   DPGA_CHECK_EQ(shapes_run, 3 * static_cast<int32_t>(sizeof kShapes / sizeof kShapes[0]));
 }
 
-constexpr uint32_t kConvS16Hash = 0x3e72c12cu;  // x86-64, aarch64, armhf, Cortex-M (the same bytes)
+// conv_transpose1d_s16's two forms against the scatter definition (fixed-point.md: input i, tap j
+// -> output t = i stride + j - pad), both fills that matter, odd channel counts, rows longer
+// than a chunk.
+struct TShape {
+  int32_t in_len, in_c, out_c, k, stride, pad;
+};
+const TShape kTShapes[] = {
+    {5, 7, 6, 4, 2, 1},     // the U-Net's up-sampling (k 4, stride 2, pad 1), odd in_c, out_c % 4 = 2
+    {3, 600, 5, 4, 2, 1},   // rows of 600: two chunks, out_c % 4 = 1
+    {6, 32, 8, 3, 3, 0},    // stride = k: one tap per output
+    {3, 9, 7, 5, 2, 2},     // taps outside the output on both sides, out_c % 4 = 3
+    {4, 3, 3, 4, 2, 1},     // out_c < 4
+};
+
+void test_transpose() {
+  int32_t shapes_run = 0;
+  for (int kind = 0; kind < 2; ++kind)
+    for (const TShape& s : kTShapes) {
+      const int32_t out_len = (s.in_len - 1) * s.stride - 2 * s.pad + s.k;
+      DPGA_CHECK(s.in_len * s.in_c <= 2048 && s.out_c * s.k * s.in_c <= 12 * 1285 && out_len * s.out_c <= 512);
+      fill_s16(g_in, s.in_len * s.in_c, 50 + static_cast<uint32_t>(kind), kind);
+      fill_s8(g_wt, s.out_c * s.k * s.in_c, 60 + static_cast<uint32_t>(kind), kind);
+      const int32_t terms = s.in_c * ((s.k + s.stride - 1) / s.stride);  // the most terms of an output
+      int32_t half = 0;
+      while ((int32_t{1} << (2 * half)) < terms) ++half;
+      for (int32_t c = 0; c < s.out_c; ++c) {
+        g_bias[c] = int64_t{draw(70, uint32_t(c), -100000, 100000)} * s.in_c;
+        g_mult[c] = static_cast<int32_t>(0x40000000u | static_cast<uint32_t>(draw(71, uint32_t(c), 0, 0x3FFFFFFF)));
+        g_shift[c] = (kind == 0 ? -8 - half : -8 - 2 * half) + draw(72, uint32_t(c), 0, 2);
+      }
+      const Requant rq{g_mult, g_shift, 1, -7, -32000, 32767};
+      for (int32_t i = 0; i < 512; ++i) g_ref16[i] = g_til16[i] = g_pub16[i] = 0x5a5a;
+      detail::conv_transpose1d_s16_reference(g_in, s.in_len, s.in_c, g_wt, g_bias, out_len, s.out_c, s.k, s.stride,
+                                             s.pad, rq, g_ref16);
+      detail::conv_transpose1d_s16_tiled(g_in, s.in_len, s.in_c, g_wt, g_bias, out_len, s.out_c, s.k, s.stride, s.pad,
+                                         rq, g_til16);
+      conv_transpose1d_s16(g_in, s.in_len, s.in_c, g_wt, g_bias, out_len, s.out_c, s.k, s.stride, s.pad, rq, g_pub16);
+      static int64_t acc[512];
+      for (int32_t t = 0; t < out_len; ++t)
+        for (int32_t oc = 0; oc < s.out_c; ++oc) acc[t * s.out_c + oc] = g_bias[oc];
+      for (int32_t i = 0; i < s.in_len; ++i)
+        for (int32_t j = 0; j < s.k; ++j) {
+          const int32_t t = i * s.stride + j - s.pad;
+          if (t < 0 || t >= out_len) continue;
+          for (int32_t oc = 0; oc < s.out_c; ++oc)
+            acc[t * s.out_c + oc] += naive_dot(g_in + i * s.in_c, g_wt + (oc * s.k + j) * s.in_c, s.in_c);
+        }
+      int32_t bad_naive = 0, bad_tiled = 0, bad_public = 0, unclamped = 0;
+      for (int32_t t = 0; t < out_len; ++t)
+        for (int32_t oc = 0; oc < s.out_c; ++oc) {
+          const int64_t v = int64_t{fx::requantize64(acc[t * s.out_c + oc], g_mult[oc], g_shift[oc])} - 7;
+          const int64_t want = v < -32000 ? -32000 : (v > 32767 ? 32767 : v);
+          bad_naive += g_ref16[t * s.out_c + oc] != want;
+          unclamped += want > -32000 && want < 32767;
+        }
+      for (int32_t i = 0; i < 512; ++i) {
+        bad_tiled += g_til16[i] != g_ref16[i];
+        bad_public += g_pub16[i] != g_ref16[i];
+      }
+      DPGA_CHECK_EQ(bad_naive, 0);
+      DPGA_CHECK_EQ(bad_tiled, 0);
+      DPGA_CHECK_EQ(bad_public, 0);
+      if (kind == 0) DPGA_CHECK(4 * unclamped >= 3 * out_len * s.out_c);
+      hash_bytes(g_ref16, static_cast<size_t>(out_len * s.out_c) * 2);
+      ++shapes_run;
+    }
+  DPGA_CHECK_EQ(shapes_run, 2 * static_cast<int32_t>(sizeof kTShapes / sizeof kTShapes[0]));
+}
+
+constexpr uint32_t kConvS16Hash = 0xf0e36d26u;  // x86-64, aarch64, armhf, Cortex-M (the same bytes)
 
 }  // namespace
 
 int main(int argc, char** argv) {
   test_dot4();
   test_conv();
+  test_transpose();
   return harness::finish_with_hash(argc, argv, "kernels_conv_s16", g_hash, kConvS16Hash, "kernels_conv_s16_hash");
 }

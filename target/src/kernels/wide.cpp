@@ -1,6 +1,7 @@
 // Kernels for the U-Net's int16 activation tensors (kernels/wide.h; docs/fixed-point.md §7,
 // "int16 activations"). Portable loops; the only Arm-specific forms are saturating adds (QADD),
-// which give the same int32 as the int64 sums they replace.
+// which give the same int32 as the int64 sums they replace, and the transposed conv's output
+// channels tiled by 4 (dot4_s16_s8, the same sums as the reference loop).
 #include "wide.h"
 
 #include "dpga_shared/fixed_point.h"
@@ -109,9 +110,11 @@ void concat_s16(const int16_t* a, int32_t m_a, int32_t s_a, int32_t ca, const in
   }
 }
 
-void conv_transpose1d_s16(const int16_t* in, int32_t in_len, int32_t in_c, const int8_t* weights, const int64_t* bias,
-                          int32_t out_len, int32_t out_c, int32_t k, int32_t stride, int32_t pad, const Requant& rq,
-                          int16_t* out) {
+namespace {
+// conv_transpose1d_s16's reference loop: one exact dot over in_c per (output, channel, tap).
+void transpose_s16_reference(const int16_t* in, int32_t in_len, int32_t in_c, const int8_t* weights,
+                             const int64_t* bias, int32_t out_len, int32_t out_c, int32_t k, int32_t stride,
+                             int32_t pad, const Requant& rq, int16_t* out) {
   for (int32_t t = 0; t < out_len; ++t)
     for (int32_t oc = 0; oc < out_c; ++oc) {
       int64_t acc = bias != nullptr ? bias[oc] : 0;
@@ -123,6 +126,62 @@ void conv_transpose1d_s16(const int16_t* in, int32_t in_len, int32_t in_c, const
       out[t * out_c + oc] = static_cast<int16_t>(detail::output_stage64(acc, rq, oc));
     }
 }
+
+// The same sums with the output channels tiled by 4 (the Arm path, as conv1d_s16's):
+// per (output, tap) one input row against 4 channels' weight rows (detail::dot4_s16_s8, the same
+// chunks as dot_s16_s8 over in_c), the last out_c % 4 channels one by one.
+void transpose_s16_tiled(const int16_t* in, int32_t in_len, int32_t in_c, const int8_t* weights,
+                         const int64_t* bias, int32_t out_len, int32_t out_c, int32_t k, int32_t stride,
+                         int32_t pad, const Requant& rq, int16_t* out) {
+  const int32_t w_row = k * in_c;
+  for (int32_t t = 0; t < out_len; ++t) {
+    int16_t* o = out + t * out_c;
+    int32_t oc = 0;
+    for (; oc + 4 <= out_c; oc += 4) {
+      int64_t acc[4];
+      for (int32_t r = 0; r < 4; ++r) acc[r] = bias != nullptr ? bias[oc + r] : 0;
+      for (int32_t j = 0; j < k; ++j) {
+        const int32_t num = t + pad - j;  // = i stride
+        if (num < 0 || num % stride != 0 || num / stride >= in_len) continue;
+        detail::dot4_s16_s8(in + (num / stride) * in_c, weights + (oc * k + j) * in_c, w_row, in_c, acc);
+      }
+      for (int32_t r = 0; r < 4; ++r) o[oc + r] = static_cast<int16_t>(detail::output_stage64(acc[r], rq, oc + r));
+    }
+    for (; oc < out_c; ++oc) {
+      int64_t acc = bias != nullptr ? bias[oc] : 0;
+      for (int32_t j = 0; j < k; ++j) {
+        const int32_t num = t + pad - j;
+        if (num < 0 || num % stride != 0 || num / stride >= in_len) continue;
+        acc += detail::dot_s16_s8(in + (num / stride) * in_c, weights + (oc * k + j) * in_c, in_c);
+      }
+      o[oc] = static_cast<int16_t>(detail::output_stage64(acc, rq, oc));
+    }
+  }
+}
+}  // namespace
+
+void conv_transpose1d_s16(const int16_t* in, int32_t in_len, int32_t in_c, const int8_t* weights, const int64_t* bias,
+                          int32_t out_len, int32_t out_c, int32_t k, int32_t stride, int32_t pad, const Requant& rq,
+                          int16_t* out) {
+#if defined(DPGA_KERNELS_SIMD32)
+  transpose_s16_tiled(in, in_len, in_c, weights, bias, out_len, out_c, k, stride, pad, rq, out);
+#else
+  transpose_s16_reference(in, in_len, in_c, weights, bias, out_len, out_c, k, stride, pad, rq, out);
+#endif
+}
+
+namespace detail {
+void conv_transpose1d_s16_reference(const int16_t* in, int32_t in_len, int32_t in_c, const int8_t* weights,
+                                    const int64_t* bias, int32_t out_len, int32_t out_c, int32_t k, int32_t stride,
+                                    int32_t pad, const Requant& rq, int16_t* out) {
+  transpose_s16_reference(in, in_len, in_c, weights, bias, out_len, out_c, k, stride, pad, rq, out);
+}
+void conv_transpose1d_s16_tiled(const int16_t* in, int32_t in_len, int32_t in_c, const int8_t* weights,
+                                const int64_t* bias, int32_t out_len, int32_t out_c, int32_t k, int32_t stride,
+                                int32_t pad, const Requant& rq, int16_t* out) {
+  transpose_s16_tiled(in, in_len, in_c, weights, bias, out_len, out_c, k, stride, pad, rq, out);
+}
+}  // namespace detail
 
 }  // namespace kernels
 }  // namespace dpga

@@ -30,10 +30,10 @@ void conv1d_s16_s16(const int16_t* in, int32_t in_len, int32_t in_c, const int8_
                     int32_t out_len, int32_t out_c, int32_t k, int32_t stride, int32_t pad, const Requant& rq,
                     int16_t* out);
 
-// Both forms of conv1d_s16_s8 / conv1d_s16_s16, for the kernel tests: the reference loop (one
-// exact dot per output and channel; what every core without the Arm DSP extension runs) and the
-// output channels tiled by 4 (what conv1d_s16_* runs with DPGA_KERNELS_SIMD32; portable code
-// with the SMLAD inner loop only on Arm). They must give the same bytes.
+// Both forms of conv1d_s16_s8 / conv1d_s16_s16 / conv_transpose1d_s16, for the kernel tests: the
+// reference loop (one exact dot per output, channel and run; what every core without the Arm DSP
+// extension runs) and the output channels tiled by 4 (what the public calls run with
+// DPGA_KERNELS_SIMD32; portable code with the SMLAD inner loop only on Arm). Same bytes.
 namespace detail {
 void conv1d_s16_s16_reference(const int16_t* in, int32_t in_len, int32_t in_c, const int8_t* weights,
                               const int64_t* bias, int32_t out_len, int32_t out_c, int32_t k, int32_t stride,
@@ -47,6 +47,13 @@ void conv1d_s16_s8_reference(const int16_t* in, int32_t in_len, int32_t in_c, co
 void conv1d_s16_s8_tiled(const int16_t* in, int32_t in_len, int32_t in_c, const int8_t* weights, const int64_t* bias,
                          int32_t out_len, int32_t out_c, int32_t k, int32_t stride, int32_t pad, const Requant& rq,
                          int8_t* out);
+// The same two forms of conv_transpose1d_s16 (below).
+void conv_transpose1d_s16_reference(const int16_t* in, int32_t in_len, int32_t in_c, const int8_t* weights,
+                                    const int64_t* bias, int32_t out_len, int32_t out_c, int32_t k, int32_t stride,
+                                    int32_t pad, const Requant& rq, int16_t* out);
+void conv_transpose1d_s16_tiled(const int16_t* in, int32_t in_len, int32_t in_c, const int8_t* weights,
+                                const int64_t* bias, int32_t out_len, int32_t out_c, int32_t k, int32_t stride,
+                                int32_t pad, const Requant& rq, int16_t* out);
 }  // namespace detail
 
 // ---- the int16 U-Net (fmt::Dims::unet_s16): every activation int16, symmetric (zero point 0) --
