@@ -690,11 +690,15 @@ void conv1d_s16_reference(const int16_t* in, int32_t in_len, int32_t in_c, const
 // The same sums with the output channels tiled by 4 (the Arm path): one output's x run is loaded
 // and re-paired once per 4 weight rows (detail::dot4_s16_s8, the same 508-term int32 chunks per
 // channel), the last out_c % 4 channels one by one as in the reference. Bit-exact to it
-// (test_kernels_wide checks both against each other and a naive loop on every architecture).
-template <typename Out>
+// (test_kernels_conv_s16 checks both against each other and a naive loop on every architecture).
+// One function for both output types (out8 or out16 non-null; a test per output instead of a
+// second 2.9 KB copy in flash; noclone keeps GCC from making one per null argument).
+#if defined(__GNUC__) && !defined(__clang__)
+__attribute__((noinline, noclone))
+#endif
 void conv1d_s16_tiled(const int16_t* in, int32_t in_len, int32_t in_c, const int8_t* weights, const int64_t* bias,
                       int32_t out_len, int32_t out_c, int32_t k, int32_t stride, int32_t pad, const Requant& rq,
-                      Out* out) {
+                      int8_t* out8, int16_t* out16) {
   const int32_t w_row = k * in_c;
   for (int32_t t = 0; t < out_len; ++t) {
     const int32_t i0 = t * stride - pad;
@@ -703,43 +707,52 @@ void conv1d_s16_tiled(const int16_t* in, int32_t in_len, int32_t in_c, const int
     const int32_t seg = (j_hi - j_lo) * in_c;
     const int16_t* x = seg > 0 ? in + (i0 + j_lo) * in_c : in;
     const int8_t* w = weights + j_lo * in_c;
-    Out* o = out + t * out_c;
+    const int32_t o = t * out_c;
     int32_t oc = 0;
     for (; oc + 4 <= out_c; oc += 4) {
       int64_t acc[4];
       for (int32_t r = 0; r < 4; ++r) acc[r] = bias != nullptr ? bias[oc + r] : 0;
       if (seg > 0) detail::dot4_s16_s8(x, w + oc * w_row, w_row, seg, acc);
-      for (int32_t r = 0; r < 4; ++r) o[oc + r] = static_cast<Out>(detail::output_stage64(acc[r], rq, oc + r));
+      for (int32_t r = 0; r < 4; ++r) {
+        const int32_t v = detail::output_stage64(acc[r], rq, oc + r);
+        if (out8 != nullptr)
+          out8[o + oc + r] = static_cast<int8_t>(v);
+        else
+          out16[o + oc + r] = static_cast<int16_t>(v);
+      }
     }
     for (; oc < out_c; ++oc) {
       int64_t acc = bias != nullptr ? bias[oc] : 0;
       if (seg > 0) acc += detail::dot_s16_s8(x, w + oc * w_row, seg);
-      o[oc] = static_cast<Out>(detail::output_stage64(acc, rq, oc));
+      const int32_t v = detail::output_stage64(acc, rq, oc);
+      if (out8 != nullptr)
+        out8[o + oc] = static_cast<int8_t>(v);
+      else
+        out16[o + oc] = static_cast<int16_t>(v);
     }
   }
 }
 
-template <typename Out>
-void conv1d_s16(const int16_t* in, int32_t in_len, int32_t in_c, const int8_t* weights, const int64_t* bias,
-                int32_t out_len, int32_t out_c, int32_t k, int32_t stride, int32_t pad, const Requant& rq, Out* out) {
-#if defined(DPGA_KERNELS_SIMD32)
-  conv1d_s16_tiled<Out>(in, in_len, in_c, weights, bias, out_len, out_c, k, stride, pad, rq, out);
-#else
-  conv1d_s16_reference<Out>(in, in_len, in_c, weights, bias, out_len, out_c, k, stride, pad, rq, out);
-#endif
-}
 }  // namespace
 
 void conv1d_s16_s8(const int16_t* in, int32_t in_len, int32_t in_c, const int8_t* weights, const int64_t* bias,
                    int32_t out_len, int32_t out_c, int32_t k, int32_t stride, int32_t pad, const Requant& rq,
                    int8_t* out) {
-  conv1d_s16<int8_t>(in, in_len, in_c, weights, bias, out_len, out_c, k, stride, pad, rq, out);
+#if defined(DPGA_KERNELS_SIMD32)
+  conv1d_s16_tiled(in, in_len, in_c, weights, bias, out_len, out_c, k, stride, pad, rq, out, nullptr);
+#else
+  conv1d_s16_reference<int8_t>(in, in_len, in_c, weights, bias, out_len, out_c, k, stride, pad, rq, out);
+#endif
 }
 
 void conv1d_s16_s16(const int16_t* in, int32_t in_len, int32_t in_c, const int8_t* weights, const int64_t* bias,
                     int32_t out_len, int32_t out_c, int32_t k, int32_t stride, int32_t pad, const Requant& rq,
                     int16_t* out) {
-  conv1d_s16<int16_t>(in, in_len, in_c, weights, bias, out_len, out_c, k, stride, pad, rq, out);
+#if defined(DPGA_KERNELS_SIMD32)
+  conv1d_s16_tiled(in, in_len, in_c, weights, bias, out_len, out_c, k, stride, pad, rq, nullptr, out);
+#else
+  conv1d_s16_reference<int16_t>(in, in_len, in_c, weights, bias, out_len, out_c, k, stride, pad, rq, out);
+#endif
 }
 
 namespace detail {
@@ -751,7 +764,7 @@ void conv1d_s16_s16_reference(const int16_t* in, int32_t in_len, int32_t in_c, c
 void conv1d_s16_s16_tiled(const int16_t* in, int32_t in_len, int32_t in_c, const int8_t* weights, const int64_t* bias,
                           int32_t out_len, int32_t out_c, int32_t k, int32_t stride, int32_t pad, const Requant& rq,
                           int16_t* out) {
-  conv1d_s16_tiled<int16_t>(in, in_len, in_c, weights, bias, out_len, out_c, k, stride, pad, rq, out);
+  conv1d_s16_tiled(in, in_len, in_c, weights, bias, out_len, out_c, k, stride, pad, rq, nullptr, out);
 }
 void conv1d_s16_s8_reference(const int16_t* in, int32_t in_len, int32_t in_c, const int8_t* weights,
                              const int64_t* bias, int32_t out_len, int32_t out_c, int32_t k, int32_t stride,
@@ -761,7 +774,7 @@ void conv1d_s16_s8_reference(const int16_t* in, int32_t in_len, int32_t in_c, co
 void conv1d_s16_s8_tiled(const int16_t* in, int32_t in_len, int32_t in_c, const int8_t* weights, const int64_t* bias,
                          int32_t out_len, int32_t out_c, int32_t k, int32_t stride, int32_t pad, const Requant& rq,
                          int8_t* out) {
-  conv1d_s16_tiled<int8_t>(in, in_len, in_c, weights, bias, out_len, out_c, k, stride, pad, rq, out);
+  conv1d_s16_tiled(in, in_len, in_c, weights, bias, out_len, out_c, k, stride, pad, rq, out, nullptr);
 }
 }  // namespace detail
 
