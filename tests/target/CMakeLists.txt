@@ -63,4 +63,10 @@ if(DPGA_PORT STREQUAL "cortex-m" AND TARGET dpga_bench_firmware)
     set_tests_properties(target_bench_firmware PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77 LABELS "target;bench"
       PASS_REGULAR_EXPRESSION "bench done" FAIL_REGULAR_EXPRESSION "FAIL|SKIP")
   endif()
+  # Flash: the bench firmware (library + startup + newlib + the bundled model) within 2 MiB.
+  get_filename_component(_bin ${CMAKE_CXX_COMPILER} DIRECTORY)
+  find_program(DPGA_ARM_SIZE NAMES arm-none-eabi-size HINTS ${_bin} REQUIRED)
+  add_test(NAME target_flash_budget COMMAND ${CMAKE_COMMAND} -DSIZE=${DPGA_ARM_SIZE}
+    -DELF=$<TARGET_FILE:dpga_bench_firmware> -DLIMIT=2097152 -P ${CMAKE_CURRENT_SOURCE_DIR}/flash_budget.cmake)
+  set_tests_properties(target_flash_budget PROPERTIES TIMEOUT 60 LABELS "target")
 endif()
