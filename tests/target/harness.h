@@ -9,6 +9,8 @@
 #include <stdint.h>
 
 #include "dpga_port.h"
+#include "dpga_shared/crc32.h"
+#include "dpga_shared/philox.h"
 
 namespace dpga {
 namespace harness {
@@ -20,6 +22,21 @@ struct Counts {
 inline Counts& counts() {
   static Counts c;
   return c;
+}
+
+// The running CRC-32 of a test's outputs, checked against its committed hash at the end
+// (finish_with_hash).
+inline uint32_t& output_hash() {
+  static uint32_t h = 0;
+  return h;
+}
+inline void hash_bytes(const void* p, size_t n) { output_hash() = crc32_update(output_hash(), p, n); }
+
+// A deterministic test value in [lo, hi]: word 0 of the Philox block (seed, index, stream); each
+// test file keeps its own seed, so its data (and hash) stay its own.
+inline int32_t philox_draw(uint64_t seed, uint64_t index, uint32_t stream, int32_t lo, int32_t hi) {
+  const Philox4x32 b = philox_block(seed, index, stream);
+  return lo + static_cast<int32_t>(b.v[0] % static_cast<uint32_t>(hi - lo + 1));
 }
 
 inline void print(const char* s) {

@@ -16,8 +16,7 @@ using namespace dpga::kernels;
 
 namespace {
 
-uint32_t g_hash = 0;
-void hash_bytes(const void* p, size_t n) { g_hash = crc32_update(g_hash, p, n); }
+using harness::hash_bytes;
 
 // Deterministic int8 / int32 data.
 void fill_s8(int8_t* p, int32_t n, uint32_t stream, int32_t lo = -128, int32_t hi = 127) {
@@ -934,5 +933,5 @@ int main(int argc, char** argv) {
   test_group_norm_paths();
   test_layer_norm_rows();
   test_graph_ops();
-  return harness::finish_with_hash(argc, argv, "kernels", g_hash, kKernelsHash, "kernels_hash");
+  return harness::finish_with_hash(argc, argv, "kernels", harness::output_hash(), kKernelsHash, "kernels_hash");
 }

@@ -21,13 +21,9 @@ using namespace dpga::kernels;
 
 namespace {
 
-uint32_t g_hash = 0;
-void hash_bytes(const void* p, size_t n) { g_hash = crc32_update(g_hash, p, n); }
+using harness::hash_bytes;
 
-int32_t draw(uint32_t stream, uint32_t i, int32_t lo, int32_t hi) {
-  const Philox4x32 b = philox_block(57, i, stream);
-  return lo + static_cast<int32_t>(b.v[0] % static_cast<uint32_t>(hi - lo + 1));
-}
+int32_t draw(uint32_t stream, uint32_t i, int32_t lo, int32_t hi) { return harness::philox_draw(57, i, stream, lo, hi); }
 // kind 0: uniform over the whole range; 1: every x -32768 and every w -128 (each term +2^22, so
 // 508 terms are just below 2^31 and 512 would overflow int32); 2: alternating extremes.
 void fill_s16(int16_t* p, int32_t n, uint32_t stream, int kind) {
@@ -253,5 +249,5 @@ int main(int argc, char** argv) {
   test_dot4();
   test_conv();
   test_transpose();
-  return harness::finish_with_hash(argc, argv, "kernels_conv_s16", g_hash, kConvS16Hash, "kernels_conv_s16_hash");
+  return harness::finish_with_hash(argc, argv, "kernels_conv_s16", harness::output_hash(), kConvS16Hash, "kernels_conv_s16_hash");
 }

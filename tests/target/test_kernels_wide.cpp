@@ -13,14 +13,10 @@ using namespace dpga::kernels;
 
 namespace {
 
-uint32_t g_hash = 0;
-void hash_bytes(const void* p, size_t n) { g_hash = crc32_update(g_hash, p, n); }
+using harness::hash_bytes;
 
 // Deterministic values in [lo, hi].
-int32_t draw(uint32_t stream, uint32_t i, int32_t lo, int32_t hi) {
-  const Philox4x32 b = philox_block(91, i, stream);
-  return lo + static_cast<int32_t>(b.v[0] % static_cast<uint32_t>(hi - lo + 1));
-}
+int32_t draw(uint32_t stream, uint32_t i, int32_t lo, int32_t hi) { return harness::philox_draw(91, i, stream, lo, hi); }
 void fill_s16(int16_t* p, int32_t n, uint32_t stream) {
   for (int32_t i = 0; i < n; ++i) p[i] = static_cast<int16_t>(draw(stream, uint32_t(i), -32768, 32767));
   if (n >= 2) {  // the ends of the range
@@ -183,5 +179,5 @@ int main(int argc, char** argv) {
   test_film();
   test_add();
   test_conv1d_s16_s16();
-  return harness::finish_with_hash(argc, argv, "kernels_wide", g_hash, kWideHash, "kernels_wide_hash");
+  return harness::finish_with_hash(argc, argv, "kernels_wide", harness::output_hash(), kWideHash, "kernels_wide_hash");
 }

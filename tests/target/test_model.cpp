@@ -23,9 +23,7 @@ alignas(16) uint8_t g_blob[kBlobCapacity];
 alignas(16) uint8_t g_copy[kBlobCapacity];
 alignas(16) uint8_t g_arena[kArenaCapacity + kGuard];
 uint8_t g_tracker[64 * 1024];
-uint32_t g_hash = 0;
-
-void hash_bytes(const void* p, size_t n) { g_hash = crc32_update(g_hash, p, n); }
+using harness::hash_bytes;
 
 constexpr int32_t kW = 32, kH = 24;
 uint8_t g_rgb[kW * kH * 3];
@@ -283,5 +281,5 @@ int main(int argc, char** argv) {
   test_loader_statuses();
   test_policy();
   test_coord_variant();
-  return harness::finish_with_hash(argc, argv, "model", g_hash, kModelHash, "model_hash");
+  return harness::finish_with_hash(argc, argv, "model", harness::output_hash(), kModelHash, "model_hash");
 }
