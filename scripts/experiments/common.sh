@@ -76,8 +76,14 @@ quantize() {
   b=$(blob "$@")
   if [ "$2" = dp ]; then extra="--unet-int16"; fi
   # a checkpoint newer than its blob (retrained) is quantized again
-  [ -f "$b" ] && [ "$b" -nt "$d/final.ckpt" ] || "$DPGA" quantize --ckpt "$d/final.ckpt" --data "$RUNS/data/$1.h5" --out "$b" --calib 160 --heldout 64 \
-                   $extra
+  [ -f "$b" ] && [ "$b" -nt "$d/final.ckpt" ] ||
+    "$DPGA" quantize --ckpt "$d/final.ckpt" --data "$RUNS/data/$1.h5" --out "$b" --calib 160 --heldout 64 $extra
+}
+# model_ids FILE... -> "FILE (sha256 prefix) " per file: an evaluation's stamp names its models'
+#   contents, so a retrained or re-quantized model is not taken for the one evaluated before.
+model_ids() {
+  local m
+  for m in "$@"; do printf '%s (%s) ' "$m" "$(sha256sum < "$m" | cut -c1-16)"; done
 }
 # evaluate NAME TASK KIND(ckpt|dpga) VARIANT CORRECT [extra eval args...] -> $RUNS/eval/NAME/rollouts.csv
 # (the models of every seed in $SEEDS, ROLLOUTS per condition per seed)
@@ -87,6 +93,7 @@ evaluate() {
   for s in $SEEDS; do
     if [ "$kind" = dpga ]; then files+=("$(blob "$t" "$v" "$s")"); else files+=("$RUNS/$t/${v}_s$s/final.ckpt"); fi
   done
+  same_run "$out" "eval --policy $(model_ids "${files[@]}")--task $t --rollouts $ROLLOUTS --seed 0 --correct $corr $*"
   [ -f "$out/rollouts.csv" ] || "$DPGA" eval --policy "${files[@]}" --task "$t" --rollouts "$ROLLOUTS" --seed 0 \
                                   --threads "$THREADS" --correct "$corr" --out "$out" --quiet "$@"
 }
@@ -94,7 +101,7 @@ evaluate() {
 #   (ROLLOUTS per condition, eval seed 0, THREADS)
 evaluate_model() {
   local out=$1 model=$2 t=$3 corr=$4; shift 4
-  same_run "$out" "eval --policy $model ($(sha256sum < "$model" | cut -c1-16)) --task $t --rollouts $ROLLOUTS --seed 0 --correct $corr $*"
+  same_run "$out" "eval --policy $(model_ids "$model")--task $t --rollouts $ROLLOUTS --seed 0 --correct $corr $*"
   [ -f "$out/rollouts.csv" ] || "$DPGA" eval --policy "$model" --task "$t" --rollouts "$ROLLOUTS" --seed 0 \
                                   --threads "$THREADS" --correct "$corr" --out "$out" --quiet "$@"
 }
