@@ -106,8 +106,8 @@ void run() {
   const double rate = static_cast<double>(ok) / episodes;
   if (json_out) {
     nlohmann::json j = {{"task", task}, {"condition", condition}, {"episodes", episodes}, {"successes", ok},
-                        {"success_rate", rate}, {"discarded_failures", discarded}, {"out", out}, {"frames", frames}, {"sim_seconds", sim_s},
-                        {"wall_seconds", wall}, {"per_episode", per}};
+                        {"success_rate", rate}, {"discarded_failures", discarded}, {"out", out}, {"frames", frames},
+                        {"sim_seconds", sim_s}, {"wall_seconds", wall}, {"per_episode", per}};
     std::printf("%s\n", j.dump(2).c_str());
   } else {
     std::printf("%s %s: %d/%d successful (%.1f%%), %lld frames, wrote %s\n", task.c_str(), condition.c_str(), ok,
