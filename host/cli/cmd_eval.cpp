@@ -20,9 +20,10 @@
 namespace {
 
 struct EvalArgs {
-  std::vector<std::string> policies, reports, clicks;
+  std::vector<std::string> policies, reports, clicks, paired;
   std::string task = "ring", conditions = "id,pos-ood,app-ood,pos-app-ood", correct = "none", override_spec = "all";
   std::string out, video, trace, label, cameras, sampler = "ddim", track = "tracker";
+  std::string sampler_noise = "host";
   int rollouts = 10, threads = 2, ddim_steps = 0;
   double ddim_eta = -1;
   uint64_t seed = 0;
@@ -101,7 +102,33 @@ void write_reports(const std::vector<eval::CsvRow>& rows, const std::string& tas
   }
 }
 
+// --paired A.csv:B.csv ...: the paired comparison of two evaluations of the same rollouts.
+void run_paired() {
+  require(args.policies.empty() && args.reports.empty(), "--paired compares CSVs; it takes no --policy or --report");
+  std::vector<eval::RunPair> runs;
+  std::string a_name, b_name;
+  for (const std::string& p : args.paired) {
+    const size_t colon = p.find(':');
+    require(colon != std::string::npos && colon > 0 && colon + 1 < p.size(),
+            "--paired '" + p + "': expected A.csv:B.csv");
+    runs.emplace_back(eval::read_csv(p.substr(0, colon)), eval::read_csv(p.substr(colon + 1)));
+    require(!runs.back().first.empty() && !runs.back().second.empty(), "--paired '" + p + "': a CSV holds no rollouts");
+    auto name = [](const eval::CsvRow& r) { return r.label + " " + r.variant + " " + r.kind; };
+    if (a_name.empty()) a_name = name(runs.back().first[0]), b_name = name(runs.back().second[0]);
+  }
+  const std::string md = eval::format_paired(eval::compare_paired(runs), a_name, b_name);
+  if (!args.out.empty()) {
+    fs::create_directories(args.out);
+    write_file_atomically(args.out + "/paired.md", md);
+  }
+  std::printf("%s", md.c_str());
+}
+
 void run() {
+  if (!args.paired.empty()) {
+    run_paired();
+    return;
+  }
   if (!args.reports.empty()) {
     require(args.policies.empty(), "--report rebuilds a table from CSVs; it takes no --policy");
     std::vector<eval::CsvRow> rows;
@@ -137,6 +164,9 @@ void run() {
   ro.sampling.ddim_steps = args.ddim_steps;
   require(args.ddim_eta < 0 || (args.ddim_eta <= 1 && args.sampler == "ddim"), "--ddim-eta must be in [0, 1] with --sampler ddim");
   ro.sampling.ddim_eta = args.ddim_eta;
+  require(args.sampler_noise == "host" || args.sampler_noise == "target",
+          "--sampler-noise must be host or target, not '" + args.sampler_noise + "'");
+  ro.sampling.target_noise = args.sampler_noise == "target";
   if (!args.out.empty()) {
     fs::create_directories(args.out);
     check_writable_destination(args.out + "/rollouts.csv");
@@ -241,6 +271,9 @@ dpga::cli::Command eval_command("eval", "closed-loop rollouts in simulation: suc
                                 [](CLI::App& app) {
   app.add_option("--policy", args.policies, "checkpoint(s) or .dpga model(s): one per training seed");
   app.add_option("--report", args.reports, "rebuild the table/chart from these rollouts.csv files");
+  app.add_option("--paired", args.paired,
+                 "A.csv:B.csv (one per training seed): B against A on the same rollouts, e.g. float with "
+                 "--sampler-noise target : its .dpga; writes OUT/paired.md");
   app.add_option("--task", args.task, "ring | cable | particle");
   app.add_option("--conditions", args.conditions, "comma list of id, pos-ood, app-ood, pos-app-ood (, demo)");
   app.add_option("--cameras", args.cameras, "cameras the evaluation must use (checked against each model)");
@@ -255,6 +288,9 @@ dpga::cli::Command eval_command("eval", "closed-loop rollouts in simulation: suc
   app.add_option("--sampler", args.sampler, "float checkpoints: ddim (default, as the target) | ddpm (full chain; a study)");
   app.add_option("--ddim-steps", args.ddim_steps, "float checkpoints: DDIM steps (default: the config's)");
   app.add_option("--ddim-eta", args.ddim_eta, "float checkpoints: DDIM eta in [0, 1] (default: the config's)");
+  app.add_option("--sampler-noise", args.sampler_noise,
+                 "float checkpoints: host (default, the trainer's RNG) | target (the target library's noise for the "
+                 "same seed: float and .dpga rollouts paired, for `--paired`)");
   app.add_option("--track-noise", args.track_noise,
                  "sigma px of noise on the tracked keypoints fed to the model every step (float models)");
   app.add_option("--track", args.track,

@@ -84,7 +84,10 @@ struct FloatSampling {
   bool ddpm = false;   // true: the full DDPM chain of the training schedule instead of DDIM
   int ddim_steps = 0;  // 0 = the config's diffusion.ddim_steps
   double ddim_eta = -1;  // < 0 = the config's diffusion.ddim_eta
-  bool is_default() const { return !ddpm && ddim_steps == 0 && ddim_eta < 0; }
+  // true: the target library's noise stream for the same seed (policy::NoiseSource::kTarget), so
+  // float and target rollouts of one seed are paired by their noise as well as their worlds.
+  bool target_noise = false;
+  bool is_default() const { return !ddpm && ddim_steps == 0 && ddim_eta < 0 && !target_noise; }
 };
 
 // `.dpga` -> target library, anything else -> float checkpoint. Throws dpga::Error (also for a

@@ -19,6 +19,7 @@ policy::FloatPolicyOptions options_of(const FloatSampling& s) {
   o.sampler = s.ddpm ? policy::SamplerKind::kDdpm : policy::SamplerKind::kDdim;
   o.ddim_steps = s.ddim_steps;
   o.ddim_eta = s.ddim_eta;
+  o.noise = s.target_noise ? policy::NoiseSource::kTarget : policy::NoiseSource::kHost;
   return o;
 }
 

@@ -1,11 +1,13 @@
 #include "eval/report.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <map>
 #include <set>
 #include <sstream>
+#include <tuple>
 
 #include "sim/conditions.h"
 #include "util/error.h"
@@ -297,6 +299,84 @@ void write_chart(const std::string& path, const std::vector<TableRow>& table, co
     ch.values.push_back(v);
   }
   plot::write_png(path, ch);
+}
+
+std::vector<PairedCell> compare_paired(const std::vector<RunPair>& runs) {
+  require(!runs.empty(), "paired comparison: no file pairs");
+  using Key = std::tuple<std::string, int, int, std::string>;  // condition, world, rollout, correction
+  std::vector<PairedCell> cells;
+  auto cell_of = [&](const std::string& corr, const std::string& cond) -> PairedCell& {
+    for (PairedCell& c : cells)
+      if (c.correction == corr && c.condition == cond) return c;
+    cells.push_back({});
+    cells.back().correction = corr;
+    cells.back().condition = cond;
+    return cells.back();
+  };
+  std::string task;
+  for (size_t p = 0; p < runs.size(); ++p) {
+    const std::string which = "paired comparison, file pair " + std::to_string(p + 1);
+    auto index = [&](const std::vector<CsvRow>& rows, const char* side) {
+      std::map<Key, bool> m;
+      for (const CsvRow& r : rows) {
+        if (task.empty()) task = r.task;
+        require(r.task == task, which + ": mixes tasks " + task + " and " + r.task);
+        const Key k{r.condition, r.world_idx, r.rollout, r.correction};
+        require(m.emplace(k, r.success).second, which + ": " + side + " holds " + r.condition + " world " +
+                                                    std::to_string(r.world_idx) + " rollout " +
+                                                    std::to_string(r.rollout) + " twice (one model per file)");
+      }
+      return m;
+    };
+    const std::map<Key, bool> a = index(runs[p].first, "A"), b = index(runs[p].second, "B");
+    require(a.size() == b.size(), which + ": A has " + std::to_string(a.size()) + " rollouts, B " +
+                                      std::to_string(b.size()) + " (not the same evaluation)");
+    for (const auto& [k, a_ok] : a) {
+      auto it = b.find(k);
+      require(it != b.end(), which + ": B lacks " + std::get<0>(k) + " world " + std::to_string(std::get<1>(k)) +
+                                 " rollout " + std::to_string(std::get<2>(k)) + " (" + std::get<3>(k) + ")");
+      PairedCell& c = cell_of(std::get<3>(k), std::get<0>(k));
+      const bool b_ok = it->second;
+      ++c.pairs;
+      c.a_success += a_ok ? 1 : 0;
+      c.b_success += b_ok ? 1 : 0;
+      c.a_only += a_ok && !b_ok ? 1 : 0;
+      c.b_only += b_ok && !a_ok ? 1 : 0;
+    }
+  }
+  // Table order: correction as first seen, then the paper's condition order.
+  std::vector<std::string> corrections;
+  for (const PairedCell& c : cells)
+    if (std::find(corrections.begin(), corrections.end(), c.correction) == corrections.end())
+      corrections.push_back(c.correction);
+  auto rank = [&](const PairedCell& c) {
+    const size_t ci = std::find(corrections.begin(), corrections.end(), c.correction) - corrections.begin();
+    const size_t k = std::find(kTableConditions.begin(), kTableConditions.end(), c.condition) - kTableConditions.begin();
+    return std::make_tuple(ci, k, c.condition);  // conditions outside the table (demo) last, by name
+  };
+  std::stable_sort(cells.begin(), cells.end(), [&](const PairedCell& x, const PairedCell& y) { return rank(x) < rank(y); });
+  return cells;
+}
+
+std::string format_paired(const std::vector<PairedCell>& cells, const std::string& a_name, const std::string& b_name) {
+  std::ostringstream o;
+  o << "Paired rollouts: A = " << a_name << ", B = " << b_name
+    << " (same worlds, env and sampler seeds; success %, B - A in points ± the SE of the paired mean difference)\n\n";
+  o << "| Correction | Condition | Pairs | A | B | B - A | A only | B only | SE if unpaired |\n";
+  o << "|---|---|---|---|---|---|---|---|---|\n";
+  for (const PairedCell& c : cells) {
+    const double n = c.pairs, pa = c.a_success / n, pb = c.b_success / n, d = pb - pa;
+    // d_i in {-1, 0, 1}: sample variance from the discordant counts
+    const double sum_sq = c.a_only + c.b_only;
+    const double var = n > 1 ? (sum_sq - n * d * d) / (n - 1) : NAN;
+    const double se = std::sqrt(var / n), se_unpaired = std::sqrt((pa * (1 - pa) + pb * (1 - pb)) / n);
+    char buf[256];
+    std::snprintf(buf, sizeof buf, "| %s | %s | %d | %.1f | %.1f | %+.1f ± %.1f | %d | %d | %.1f |\n",
+                  c.correction.c_str(), c.condition.c_str(), c.pairs, 100 * pa, 100 * pb, 100 * d, 100 * se,
+                  c.a_only, c.b_only, 100 * se_unpaired);
+    o << buf;
+  }
+  return o.str();
 }
 
 }  // namespace dpga::eval

@@ -50,4 +50,20 @@ std::string format_table(const std::vector<TableRow>& table, const std::string& 
 std::string format_diagnostics(const std::vector<CsvRow>& rows);
 void write_chart(const std::string& path, const std::vector<TableRow>& table, const std::string& task);
 
+// Paired comparison of two evaluations of the same rollouts, A against B (e.g. a float checkpoint
+// run with --sampler-noise target against its .dpga, same task, eval seed and rollout count).
+// Each (A, B) file pair is matched on (condition, world_idx, rollout, correction); the cells pool
+// the pairs of every file pair (one per training seed). Throws dpga::Error when a file pair does
+// not hold the same rollouts (a key in one only, or twice in one), or mixes tasks.
+struct PairedCell {
+  std::string correction, condition;
+  int pairs = 0, a_success = 0, b_success = 0, a_only = 0, b_only = 0;
+};
+using RunPair = std::pair<std::vector<CsvRow>, std::vector<CsvRow>>;
+std::vector<PairedCell> compare_paired(const std::vector<RunPair>& runs);
+// Markdown: per correction and condition the pairs, A %, B %, B - A in points with the standard
+// error of the paired mean difference, the discordant pairs, and the SE the same difference would
+// have from two independent samples of that size (what the pairing gains).
+std::string format_paired(const std::vector<PairedCell>& cells, const std::string& a_name, const std::string& b_name);
+
 }  // namespace dpga::eval

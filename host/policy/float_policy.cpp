@@ -2,12 +2,23 @@
 
 #include <cmath>
 
+#include "dpga_shared/gaussian.h"
+#include "dpga_shared/model_format.h"
 #include "nn/rng.h"
 #include "policy/markers.h"
 #include "policy/trainer.h"
 #include "util/error.h"
 
 namespace dpga::policy {
+
+void target_noise(uint64_t seed, uint64_t first, float* out, size_t count) {
+  int16_t q[64];
+  for (size_t i0 = 0; i0 < count; i0 += 64) {
+    const size_t len = count - i0 < 64 ? count - i0 : 64;
+    gaussian_fill_q12(q, len, seed, fmt::kNoiseStream, first + i0);
+    for (size_t i = 0; i < len; ++i) out[i0 + i] = static_cast<float>(q[i]) / 4096.0f;
+  }
+}
 
 FloatPolicy::FloatPolicy(const std::string& path, const FloatPolicyOptions& o) : opt_(o) { init(load_checkpoint(path)); }
 FloatPolicy::FloatPolicy(const Checkpoint& ckpt, const FloatPolicyOptions& o) : opt_(o) { init(ckpt); }
@@ -113,20 +124,27 @@ PolicyAction FloatPolicy::sample(uint64_t noise_seed) {
   const int n = Ta * Da;
   x_.resize(n), eps_.resize(n), z_.resize(n);
   nn::Rng rng(noise_seed);
-  for (float& v : x_) v = static_cast<float>(rng.normal());
+  // draw(v, k): v <- the noise of sampler step k (-1: x_T), from the chosen source.
+  auto draw = [&](std::vector<float>& v, int64_t k) {
+    if (opt_.noise == NoiseSource::kTarget) {
+      target_noise(noise_seed, static_cast<uint64_t>(k + 1) * static_cast<uint64_t>(n), v.data(), v.size());
+    } else {
+      for (float& e : v) e = static_cast<float>(rng.normal());
+    }
+  };
+  draw(x_, -1);
   if (opt_.sampler == SamplerKind::kDdim) {
     const auto& ts = ddim_->timesteps();
     for (size_t k = 0; k < ts.size(); ++k) {
       model_->predict_eps(x_.data(), ts[k], cond_.data(), eps_.data());
       const bool noisy = ddim_->needs_noise(static_cast<int>(k));
-      if (noisy)
-        for (float& v : z_) v = static_cast<float>(rng.normal());
+      if (noisy) draw(z_, static_cast<int64_t>(k));
       ddim_->step(static_cast<int>(k), eps_.data(), x_.data(), n, noisy ? z_.data() : nullptr);
     }
   } else {
     for (int t = cfg.diffusion.train_steps - 1; t >= 0; --t) {
       model_->predict_eps(x_.data(), t, cond_.data(), eps_.data());
-      for (float& v : z_) v = static_cast<float>(rng.normal());
+      draw(z_, cfg.diffusion.train_steps - 1 - t);
       ddpm_->step(t, eps_.data(), z_.data(), x_.data(), n);
     }
   }

@@ -42,13 +42,23 @@ struct PolicyAction {
 };
 
 enum class SamplerKind { kDdim, kDdpm };
+// Where the sampler's Gaussian noise comes from. kHost: the trainer's RNG (nn::Rng). kTarget: the
+// target library's stream for the same seed (gaussian_fill_q12 / 4096: x_T at index 0, the z of
+// sampler step k at (k + 1) * Ta * Da, shared/include/dpga_shared/model_format.h), so that a float
+// and a target rollout with the same seed draw the same noise (common random numbers: their paired
+// outcomes differ by what quantization changes, not by the draw).
+enum class NoiseSource { kHost, kTarget };
 
 struct FloatPolicyOptions {
   bool use_ema = true;              // false: the raw (non-averaged) weights
   SamplerKind sampler = SamplerKind::kDdim;
   int ddim_steps = 0;               // 0 = config.diffusion.ddim_steps
   double ddim_eta = -1;             // < 0 = config.diffusion.ddim_eta
+  NoiseSource noise = NoiseSource::kHost;
 };
+
+// The target's noise as floats: out[i] = gaussian_q12(seed, kNoiseStream, first + i) / 4096.
+void target_noise(uint64_t seed, uint64_t first, float* out, size_t count);
 
 class FloatPolicy {
  public:

@@ -135,6 +135,9 @@ TEST_F(EvalCli, BadInputIsOneErrorLine) {
   expect_one_error_line(run(base + "--track truth"), "--track truth needs --correct oracle");
   expect_one_error_line(run(base + "--correct oracle --click-noise 2 --track truth"), "without --click / --click-noise");
   expect_one_error_line(run(base + "--track-noise 2"), "--track-noise needs a correction");
+  expect_one_error_line(run(base + "--sampler-noise philox"), "--sampler-noise must be host or target");
+  expect_one_error_line(run("eval --paired " + dir_ + "/a.csv"), "expected A.csv:B.csv");
+  expect_one_error_line(run("eval --paired " + dir_ + "/a.csv:" + dir_ + "/b.csv"), "cannot read");
 }
 
 // Oracle correction: the selected keypoints at their projected truth; click noise is seeded.
@@ -468,6 +471,58 @@ TEST(Report, TableMeanStdOverSeedsAndCsvRoundTrip) {
   EXPECT_THROW(eval::parse_csv("nope\n", "mem"), Error);
 }
 
+// Paired comparison: rows matched on (condition, world, rollout, correction) per file pair, pooled
+// over pairs; the paired SE comes from the discordant pairs; unmatched rollouts are an error.
+TEST(Report, PairedComparisonMatchesRolloutsAndPoolsFilePairs) {
+  auto row = [](const std::string& kind, const std::string& cond, int rollout, bool ok) {
+    eval::CsvRow c;
+    c.label = "DP-GA";
+    c.kind = kind;
+    c.variant = "default";
+    c.task = "ring";
+    c.condition = cond;
+    c.correction = "none";
+    c.rollout = rollout;
+    c.world_idx = rollout % 10;
+    c.success = ok;
+    return c;
+  };
+  // Seed file pair 1: id, 10 rollouts: A succeeds in 0-3, B in 0-4 (one B-only pair).
+  // File pair 2: id, the same 10 keys: A in 0-1 and 9, B in 0-1 (one A-only); pos-ood listed first.
+  std::vector<eval::RunPair> runs(2);
+  for (int r = 0; r < 10; ++r) {
+    runs[0].first.push_back(row("float", "id", r, r < 4));
+    runs[0].second.push_back(row("target", "id", r, r < 5));
+  }
+  runs[1].first.push_back(row("float", "pos-ood", 0, true));
+  runs[1].second.push_back(row("target", "pos-ood", 0, true));
+  for (int r = 0; r < 10; ++r) {
+    runs[1].first.push_back(row("float", "id", r, r < 2 || r == 9));
+    runs[1].second.push_back(row("target", "id", r, r < 2));
+  }
+  const auto cells = eval::compare_paired(runs);
+  ASSERT_EQ(cells.size(), 2u);
+  EXPECT_EQ(cells[0].condition, "id");  // the paper's order, not the files'
+  EXPECT_EQ(cells[0].pairs, 20);
+  EXPECT_EQ(cells[0].a_success, 7);
+  EXPECT_EQ(cells[0].b_success, 7);
+  EXPECT_EQ(cells[0].a_only, 1);
+  EXPECT_EQ(cells[0].b_only, 1);
+  EXPECT_EQ(cells[1].pairs, 1);
+  // d = 0 with two discordant pairs of 20: SE = sqrt((2 / 19) / 20) = 7.3 points; unpaired
+  // sqrt(2 * 0.35 * 0.65 / 20) = 15.1.
+  const std::string md = eval::format_paired(cells, "float", "target");
+  EXPECT_NE(md.find("| none | id | 20 | 35.0 | 35.0 | +0.0 ± 7.3 | 1 | 1 | 15.1 |"), std::string::npos) << md;
+  // A rollout in one file only, or twice in one file, is not a pairing.
+  std::vector<eval::RunPair> bad = {runs[0]};
+  bad[0].second.back().rollout = 11;
+  EXPECT_THROW(eval::compare_paired(bad), Error);
+  bad = {runs[0]};
+  bad[0].first.push_back(bad[0].first.front());
+  bad[0].second.push_back(row("target", "id", 12, true));
+  EXPECT_THROW(eval::compare_paired(bad), Error);
+}
+
 // The .dpga model through the target library in the loop: same command -> same table, and the
 // row says "target"; a mutated blob is one error line.
 TEST_F(EvalCli, TargetLibraryInTheLoopReproducible) {
@@ -530,4 +585,45 @@ TEST_F(EvalCli, DpAndMopPointThroughTheTargetLibrary) {
       expect_one_error_line(run("eval --policy " + blob + " --task ring --rollouts 1 --correct oracle --quiet"),
                             "takes no keypoints");
   }
+}
+
+// --sampler-noise target: the float checkpoint draws the target library's noise for the same seed,
+// so the shipped float model and its .dpga sample nearly the same chunk: what is left is the
+// quantization error (measured: 0.031 RMS per raw action entry, against 0.112 with the trainer's
+// own noise, whose draw is independent of the target's).
+TEST(SamplerNoise, TargetStreamPairsTheFloatModelWithItsBlob) {
+  const std::string root = std::getenv("DPGA_ROOT") ? std::getenv("DPGA_ROOT") : ".";
+  eval::FloatSampling paired;
+  paired.target_noise = true;
+  auto fl_paired = eval::load_policy(root + "/models/m7_ring.ckpt", paired);
+  auto fl_host = eval::load_policy(root + "/models/m7_ring.ckpt");
+  auto tgt = eval::load_policy(root + "/models/m7_ring.dpga");
+  EXPECT_THROW(eval::load_policy(root + "/models/m7_ring.dpga", paired), Error);  // the blob has one noise
+
+  eval::RolloutSpec spec;
+  spec.task = "ring";
+  sim::EnvOptions eo;
+  eo.width = fl_host->info().width;
+  eo.height = fl_host->info().height;
+  eo.cameras = fl_host->info().cameras;
+  sim::Env env(spec.task, spec.condition, spec.world_idx, eval::env_seed(spec), eo);
+  const sim::Observation obs = env.reset();
+  eval::Frame f;
+  for (const auto& img : obs.rgb) f.rgb.push_back(img.data());
+  f.state.assign(obs.state.data(), obs.state.data() + obs.state.size());
+
+  double paired_ss = 0, host_ss = 0;
+  size_t n = 0;
+  for (uint64_t seed : {1ull, 2ull, 3ull}) {
+    for (auto* p : {fl_paired.get(), fl_host.get(), tgt.get()}) p->reset({});
+    const eval::StepResult a = fl_paired->act(f, seed), b = fl_host->act(f, seed), t = tgt->act(f, seed);
+    ASSERT_EQ(a.actions.size(), t.actions.size());
+    for (size_t i = 0; i < t.actions.size(); ++i, ++n) {
+      paired_ss += (a.actions[i] - t.actions[i]) * (a.actions[i] - t.actions[i]);
+      host_ss += (b.actions[i] - t.actions[i]) * (b.actions[i] - t.actions[i]);
+    }
+  }
+  const double paired_rms = std::sqrt(paired_ss / n), host_rms = std::sqrt(host_ss / n);
+  std::printf("RMS difference to the target's chunk: paired %.4f, host noise %.4f\n", paired_rms, host_rms);
+  EXPECT_LT(3 * paired_rms, host_rms);  // the pairing removes at least 2/3 of the difference
 }
