@@ -2,6 +2,7 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 
@@ -23,7 +24,9 @@ struct TrainArgs {
   int threads = 0, checkpoint_every = 0, val_every = 10, val_episodes = 0, val_interval = 0;
   bool resume = false, json = false, quiet = false;
   int64_t kill_after = 0;
-  CLI::Option *steps_opt = nullptr, *seed_opt = nullptr, *ckpt_opt = nullptr, *routing_opt = nullptr;
+  double keypoint_noise = 0;
+  CLI::Option *steps_opt = nullptr, *seed_opt = nullptr, *ckpt_opt = nullptr, *routing_opt = nullptr,
+              *kp_noise_opt = nullptr;
 } args;
 
 void run_train() {
@@ -44,6 +47,8 @@ void run_train() {
       const auto& tr = resume_from.meta.at("config").at("train");
       if (!*args.routing_opt)
         cfg.loss.routing_per = resume_from.meta.at("config").at("loss").value("routing_per", std::string("slot"));
+      if (!*args.kp_noise_opt)
+        cfg.loss.keypoint_noise_px = resume_from.meta.at("config").at("loss").value("keypoint_noise_px", 0.0);
       if (!*args.steps_opt) cfg.train.steps = tr.at("steps").get<int>();
       if (!*args.seed_opt) cfg.train.seed = tr.at("seed").get<unsigned long long>();
       if (!*args.ckpt_opt) cfg.train.checkpoint_every = tr.at("checkpoint_every").get<int>();
@@ -59,6 +64,8 @@ void run_train() {
   if (args.threads > 0) cfg.train.threads = args.threads;
   if (*args.routing_opt) cfg.loss.routing_per = args.routing_per;
   require_routing_per(cfg.loss.routing_per, "--routing-per");
+  if (*args.kp_noise_opt) cfg.loss.keypoint_noise_px = args.keypoint_noise;
+  require(std::isfinite(cfg.loss.keypoint_noise_px) && cfg.loss.keypoint_noise_px >= 0, "--keypoint-noise must be >= 0 px");
   require(cfg.train.steps > 0, "--steps must be positive");
   require(cfg.train.checkpoint_every > 0, "--checkpoint-every must be positive");
   require(cfg.train.threads > 0, "--threads must be positive");
@@ -159,6 +166,9 @@ Command train_command("train", "train a policy variant on an annotated dataset (
   args.routing_opt = app.add_option("--routing-per", args.routing_per,
                                     "slot | keypoint: what one randomized-routing draw covers (default: config "
                                     "loss.routing_per; docs/training.md)");
+  args.kp_noise_opt = app.add_option("--keypoint-noise", args.keypoint_noise,
+                                     "sigma px of Gaussian noise on the keypoint labels, fresh each step (the "
+                                     "tracking-noise study; default: config loss.keypoint_noise_px, 0)");
   app.add_flag("--resume", args.resume, "continue from RUNDIR/last.ckpt (same config, variant, data, seed)");
   app.add_flag("--quiet", args.quiet, "no progress bar");
   app.add_option("--kill-after", args.kill_after, "testing aid: SIGKILL this process right after step N")->group("");

@@ -1,5 +1,6 @@
 #include "policy/config.h"
 
+#include <cmath>
 #include <fstream>
 #include <set>
 
@@ -109,6 +110,7 @@ PolicyConfig PolicyConfig::from_json(const json& j) {
     l.get("w_feat", c.loss.w_feat);
     l.get("routing_override_prob", c.loss.routing_override_prob);
     l.get_optional("routing_per", c.loss.routing_per);  // session 7; older configs mean "slot"
+    l.get_optional("keypoint_noise_px", c.loss.keypoint_noise_px);  // session 9; older configs: 0
     l.done();
   }
   {
@@ -160,6 +162,8 @@ PolicyConfig PolicyConfig::from_json(const json& j) {
   require(c.loss.routing_override_prob >= 0 && c.loss.routing_override_prob <= 1,
           "config: loss.routing_override_prob must be in [0, 1]");
   require_routing_per(c.loss.routing_per, "config: loss.routing_per");
+  require(std::isfinite(c.loss.keypoint_noise_px) && c.loss.keypoint_noise_px >= 0,
+          "config: loss.keypoint_noise_px must be >= 0");
   require(c.attention.dropout >= 0 && c.attention.dropout < 1, "config: attention.dropout must be in [0, 1)");
   return c;
 }
@@ -217,7 +221,8 @@ json PolicyConfig::to_json() const {
                 {"w_kp", loss.w_kp},
                 {"w_feat", loss.w_feat},
                 {"routing_override_prob", loss.routing_override_prob},
-                {"routing_per", loss.routing_per}}},
+                {"routing_per", loss.routing_per},
+                {"keypoint_noise_px", loss.keypoint_noise_px}}},
               {"train",
                {{"batch_size", train.batch_size},
                 {"lr", train.lr},

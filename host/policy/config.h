@@ -43,6 +43,12 @@ struct LossConfig {
   // frame drawn on its own); "keypoint" = a camera's keypoint in all observation frames at once,
   // as a corrected rollout overrides a keypoint in every frame of the window.
   std::string routing_per = "slot";
+  // Sigma (px, per coordinate) of Gaussian noise added to the keypoint labels of every training
+  // sample, drawn fresh each step: the tracked keypoints of training carry the tracker's error,
+  // as in the paper's tracking-noise study (its appendix: noise on the tracked keypoints during
+  // training and rollout; `dpga eval --track-noise` is the rollout half). The labels feed the
+  // keypoint loss and the override path alike. 0 = none (every earlier model).
+  double keypoint_noise_px = 0;
 };
 // Throws "<what> must be slot or keypoint, not '<value>'" unless value is a routing_per value.
 void require_routing_per(const std::string& value, const std::string& what);

@@ -49,6 +49,8 @@ struct StepNoise {
   std::vector<uint8_t> route_override;  // [B, To, C, K] 1 = z_i from the override path (ignored
                                         // where the keypoint is invalid or the variant has no routing)
   uint64_t dropout_seed = 0;
+  std::vector<float> keypoint_noise;    // [B, To, C, K, 2] N(0, 1) per label coordinate (empty
+                                        // when loss.keypoint_noise_px is 0); apply_keypoint_noise
 };
 
 // Wall time spent per stage since the last reset_stage_times(), forward + backward, for the

@@ -88,6 +88,25 @@ void draw_step_noise(const PolicyConfig& cfg, uint64_t seed, int64_t step, int B
     for (uint8_t& r : out.route_override) r = rr.uniform() < cfg.loss.routing_override_prob ? 1 : 0;
   }
   out.dropout_seed = step_stream_seed(seed, s, StreamPurpose::kDropout);
+  out.keypoint_noise.clear();
+  if (cfg.loss.keypoint_noise_px > 0) {
+    nn::Rng rk(step_stream_seed(seed, s, StreamPurpose::kKeypointNoise));
+    out.keypoint_noise.resize(static_cast<size_t>(B) * To * C * K * 2);
+    for (float& e : out.keypoint_noise) e = static_cast<float>(rk.normal());
+  }
+}
+
+void apply_keypoint_noise(const PolicyConfig& cfg, const StepNoise& noise, Batch& batch) {
+  if (noise.keypoint_noise.empty() || batch.keypoints.empty()) return;  // (dp has no labels)
+  require(noise.keypoint_noise.size() == batch.keypoints.size() && batch.kp_valid.size() * 2 == batch.keypoints.size(),
+          "trainer: keypoint noise does not match the batch's keypoints");
+  const float su = static_cast<float>(cfg.loss.keypoint_noise_px * 2.0 / (cfg.image_width - 1));
+  const float sv = static_cast<float>(cfg.loss.keypoint_noise_px * 2.0 / (cfg.image_height - 1));
+  for (size_t i = 0; i < batch.kp_valid.size(); ++i)
+    if (batch.kp_valid[i] > 0) {
+      batch.keypoints[2 * i] += su * noise.keypoint_noise[2 * i];
+      batch.keypoints[2 * i + 1] += sv * noise.keypoint_noise[2 * i + 1];
+    }
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -431,12 +450,13 @@ LogRow Trainer::step() {
   const int64_t s = step_;  // 0-based index of this step
   schedule_.batch_ids(s, ids_);
   train_.fill(ids_.data(), static_cast<int>(ids_.size()), batch_);
+  draw_step_noise(cfg_, opt_.seed, s, batch_.B, noise_);
+  apply_keypoint_noise(cfg_, noise_, batch_);  // before the MOP markers, which are drawn from the labels
   if (prepare_batch) prepare_batch(batch_);
   if (!all_finite(batch_.images) || !all_finite(batch_.state) || !all_finite(batch_.actions) ||
       !all_finite(batch_.keypoints))
     throw Error("non-finite value (NaN/Inf) in the training batch of step " + std::to_string(s + 1) +
                 " (images, state, actions or keypoints of the dataset); stopped, checkpoints untouched");
-  draw_step_noise(cfg_, opt_.seed, s, batch_.B, noise_);
   const double lr = nn::cosine_schedule_with_warmup(s, cfg_.train.warmup_steps, opt_.steps, cfg_.train.lr);
   params_.zero_grad();
   const LossTerms t = model_.forward_backward(batch_, noise_);

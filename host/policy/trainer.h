@@ -33,7 +33,7 @@ namespace dpga::policy {
 
 // Purposes of the per-step streams (part of the checkpoint format's determinism: do not renumber).
 enum class StreamPurpose : uint64_t { kEpochPermutation = 1, kTimesteps = 2, kNoise = 3, kRouting = 4, kDropout = 5,
-                                      kValidation = 6 };
+                                      kValidation = 6, kKeypointNoise = 7 };
 
 // Seed of the stream (seed, counter, purpose), SplitMix64-mixed so neighbouring counters are unrelated.
 uint64_t step_stream_seed(uint64_t seed, uint64_t counter, StreamPurpose purpose);
@@ -57,8 +57,13 @@ class BatchSchedule {
 
 // The randomness of step `step` for a batch of B samples (timesteps uniform in
 // [0, train_steps), epsilon ~ N(0, 1), route_override ~ Bernoulli(routing_override_prob), one
-// draw per slot or per keypoint as loss.routing_per says).
+// draw per slot or per keypoint as loss.routing_per says; with loss.keypoint_noise_px > 0 also
+// N(0, 1) per keypoint label coordinate from its own stream, so the other draws do not change).
 void draw_step_noise(const PolicyConfig& cfg, uint64_t seed, int64_t step, int B, StepNoise& out);
+// Training only (validation keeps the clean labels): batch.keypoints += keypoint_noise_px *
+// noise.keypoint_noise in pixels (u scaled by 2 / (W - 1), v by 2 / (H - 1), the units of
+// pixel_to_unit), on the valid labels. No-op when the noise is empty.
+void apply_keypoint_noise(const PolicyConfig& cfg, const StepNoise& noise, Batch& batch);
 
 // One row of log.csv. Validation columns are NaN on rows without validation.
 struct LogRow {

@@ -68,6 +68,16 @@ TEST(Config, SemanticChecks) {
   EXPECT_NE(error_of(j).find("loss.routing_per must be"), std::string::npos);
 }
 
+TEST(Config, KeypointNoiseIsOptionalNonNegativeAndRoundTrips) {
+  json j = m7();
+  j["loss"].erase("keypoint_noise_px");  // configs before session 9
+  EXPECT_EQ(PolicyConfig::from_json(j).loss.keypoint_noise_px, 0.0);
+  j["loss"]["keypoint_noise_px"] = 2.5;
+  EXPECT_EQ(PolicyConfig::from_json(PolicyConfig::from_json(j).to_json()).loss.keypoint_noise_px, 2.5);
+  j["loss"]["keypoint_noise_px"] = -1;
+  EXPECT_NE(error_of(j).find("loss.keypoint_noise_px must be >= 0"), std::string::npos);
+}
+
 TEST(Config, RoutingPerIsOptionalAndRoundTrips) {
   json j = m7();
   j["loss"].erase("routing_per");  // configs before session 7

@@ -155,6 +155,24 @@ TEST_F(TrainCli, RoutingPerKeypointIsRecordedAndKeptOnResume) {
   expect_one_line_error(o, "routing_per");
 }
 
+// --keypoint-noise: recorded in the checkpoint's config, changes the training, and a killed noisy
+// run resumes exactly (the noise is a stream of (seed, step) like every other draw).
+TEST_F(TrainCli, KeypointNoiseIsRecordedAndResumesExactly) {
+  Result a = run(train("kpn_full", "--keypoint-noise 2"));
+  ASSERT_EQ(a.exit_code(), 0) << a.err;
+  EXPECT_EQ(policy::load_checkpoint(dir_ + "/kpn_full/final.ckpt").meta.at("config").at("loss").at("keypoint_noise_px"),
+            2.0);
+  Result clean = run(train("kpn_clean"));
+  ASSERT_EQ(clean.exit_code(), 0) << clean.err;
+  EXPECT_NE(log_without_wall("kpn_full"), log_without_wall("kpn_clean"));
+  Result k = run(train("kpn_killed", "--keypoint-noise 2 --kill-after 6"));
+  EXPECT_TRUE(k.killed()) << "status " << k.status << " " << k.err;
+  Result r = run("train --config " + dir_ + "/tiny.json --data " + dir_ + "/tiny.h5 --out " + dir_ +
+                 "/kpn_killed --val-every 3 --threads 2 --quiet --resume");
+  ASSERT_EQ(r.exit_code(), 0) << r.err;
+  EXPECT_EQ(log_without_wall("kpn_killed"), log_without_wall("kpn_full"));
+}
+
 // `dpga export`: EMA weights + metadata with the task, same offline results as the full
 // checkpoint, a quarter of the size, and it refuses to be resumed.
 TEST_F(TrainCli, ExportKeepsTheEmaWeightsAndTheTask) {
@@ -190,7 +208,8 @@ TEST_F(TrainCli, BadInputIsOneClearLine) {
                         "annotation");
   expect_one_line_error(run(train("bad5", "--resume")), "nothing to resume");
   expect_one_line_error(run(train("bad6", "--routing-per frame")), "--routing-per must be slot or keypoint");
+  expect_one_line_error(run(train("bad7", "--keypoint-noise -1")), "--keypoint-noise must be >= 0 px");
   expect_one_line_error(run("offline-eval --ckpt " + dir_ + "/none.ckpt --data " + dir_ + "/tiny.h5"), "none.ckpt");
   // No run directory was left with a checkpoint by any of these.
-  for (const char* d : {"bad1", "bad2", "bad3", "bad4", "bad5", "bad6"}) EXPECT_FALSE(fs::exists(dir_ + "/" + d + "/last.ckpt")) << d;
+  for (const char* d : {"bad1", "bad2", "bad3", "bad4", "bad5", "bad6", "bad7"}) EXPECT_FALSE(fs::exists(dir_ + "/" + d + "/last.ckpt")) << d;
 }

@@ -267,6 +267,49 @@ TEST(StepNoise, RoutingPerKeypointSharesTheDrawAcrossFrames) {
   EXPECT_GT(frames_differ_slot, 0);
 }
 
+// loss.keypoint_noise_px: its own stream (the other draws are those without it, so every earlier
+// run is unchanged), N(0, 1) per label coordinate, applied in pixels to the valid labels only.
+TEST(StepNoise, KeypointNoiseHasItsOwnStreamAndMovesValidLabelsInPixels) {
+  PolicyConfig cfg = tiny_config();  // 16 x 16 image, To = 2, C = 1, K = 2
+  PolicyConfig noisy = cfg;
+  noisy.loss.keypoint_noise_px = 3;
+  const int B = 64;
+  StepNoise clean, a;
+  draw_step_noise(cfg, 9, 4, B, clean);
+  draw_step_noise(noisy, 9, 4, B, a);
+  EXPECT_TRUE(clean.keypoint_noise.empty());
+  EXPECT_EQ(a.timesteps, clean.timesteps);
+  EXPECT_EQ(a.noise, clean.noise);
+  EXPECT_EQ(a.route_override, clean.route_override);
+  EXPECT_EQ(a.dropout_seed, clean.dropout_seed);
+  ASSERT_EQ(a.keypoint_noise.size(), static_cast<size_t>(B) * 2 * 1 * 2 * 2);
+  double sum = 0, sq = 0;
+  int64_t n = 0;
+  for (int s = 0; s < 100; ++s) {
+    StepNoise d;
+    draw_step_noise(noisy, 9, s, B, d);
+    for (float e : d.keypoint_noise) sum += e, sq += e * e, ++n;
+  }
+  EXPECT_NEAR(sum / n, 0.0, 0.02);  // n = 51200: SE 0.0044
+  EXPECT_NEAR(sq / n, 1.0, 0.03);   // SE 0.0063
+
+  Batch b;
+  b.B = B;
+  b.keypoints.assign(a.keypoint_noise.size(), 0.25f);
+  b.kp_valid.assign(a.keypoint_noise.size() / 2, 1.0f);
+  b.kp_valid[1] = 0;  // a lost label stays as it is (training ignores it)
+  const Batch before = b;
+  apply_keypoint_noise(cfg, clean, b);  // no noise drawn: nothing changes
+  EXPECT_EQ(b.keypoints, before.keypoints);
+  apply_keypoint_noise(noisy, a, b);
+  const float unit = 3.0f * 2.0f / 15.0f;  // 3 px in the [-1, 1] units of a 16-pixel axis
+  EXPECT_FLOAT_EQ(b.keypoints[0], 0.25f + unit * a.keypoint_noise[0]);
+  EXPECT_FLOAT_EQ(b.keypoints[1], 0.25f + unit * a.keypoint_noise[1]);
+  EXPECT_EQ(b.keypoints[2], 0.25f);
+  EXPECT_EQ(b.keypoints[3], 0.25f);
+  EXPECT_FLOAT_EQ(b.keypoints[4], 0.25f + unit * a.keypoint_noise[4]);
+}
+
 TEST(TrainerLog, CsvAndHistoryRoundTrip) {
   LogRow a;
   a.step = 3, a.lr = 1e-4, a.total = 0.5, a.diff = 0.25, a.kp = 0.125, a.feat = 0.125, a.grad_norm = 2, a.wall_s = 1.5;
