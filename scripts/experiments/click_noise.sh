@@ -2,7 +2,8 @@
 # Success vs keypoint noise on Ring (float DP-GA default, oracle correction of both keypoints):
 #   click_noise/pxN  Gaussian noise sigma N px on the first-frame annotation (the clicks)
 #   track_noise/pxN  Gaussian noise sigma N px on the tracked keypoints fed to the model each step
-# The trainer has no keypoint-noise option yet, so training-time noise is not part of this study.
+# Rollout noise on models trained without it; noise in training and rollout together (the
+# paper's appendix study) is track_noise_train.sh.
 source "$(dirname "$0")/common.sh"
 build
 t=ring

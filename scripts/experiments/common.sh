@@ -59,11 +59,16 @@ correct_keypoints() {
 # checkpoints every 500 steps; TRAIN_THREADS (1) so that two trainings can run side by side; a
 # thread count changes the float summation order, not the recipe)
 train() {
-  local d="$RUNS/$1/$2_s$3"
-  same_run "$d" "train --config $CONFIG --variant $2 --data $RUNS/data/$1.h5 --steps $STEPS --seed $3"
-  [ -f "$d/final.ckpt" ] || "$DPGA" train --config "$CONFIG" --variant "$2" --data "$RUNS/data/$1.h5" --out "$d" \
-                              --steps "$STEPS" --seed "$3" --threads "${TRAIN_THREADS:-1}" --checkpoint-every 500 \
-                              --val-interval 0 $([ -f "$d/last.ckpt" ] && echo --resume)
+  train_named "$1" "$2" "$3" "$2_s$3"
+}
+# train_named TASK VARIANT SEED NAME [extra train args...] -> $RUNS/TASK/NAME/final.ckpt: train's
+#   recipe with extra arguments (a study's; the stamp records them)
+train_named() {
+  local t=$1 v=$2 s=$3 d="$RUNS/$1/$4"; shift 4
+  same_run "$d" "train --config $CONFIG --variant $v --data $RUNS/data/$t.h5 --steps $STEPS --seed $s${*:+ $*}"
+  [ -f "$d/final.ckpt" ] || "$DPGA" train --config "$CONFIG" --variant "$v" --data "$RUNS/data/$t.h5" --out "$d" \
+                              --steps "$STEPS" --seed "$s" --threads "${TRAIN_THREADS:-1}" --checkpoint-every 500 \
+                              --val-interval 0 $([ -f "$d/last.ckpt" ] && echo --resume) "$@"
 }
 # blob TASK VARIANT SEED -> the .dpga path: the int16 U-Net for dp (its int8 U-Net misses the 0.03
 # action goal, docs/quantization.md section 3), int8 otherwise

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # scripts/experiments/common.sh: `same_run` refuses to reuse an output made with other arguments,
-# adopts a folder without a stamp, `model_ids` follows a model's content, and `correct_keypoints` picks the corrected rows' keypoints.
+# adopts a folder without a stamp, `model_ids` follows a model's content, `correct_keypoints` picks the corrected rows' keypoints, and `train_named` stamps and passes a study's extra arguments.
 source "$(dirname "$0")/../../scripts/experiments/common.sh"
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
@@ -16,4 +16,14 @@ printf 'a' > "$tmp/m" && id_a=$(model_ids "$tmp/m") && printf 'b' > "$tmp/m"
 [ "$id_a" != "$(model_ids "$tmp/m")" ] && [ "${id_a#"$tmp/m ("}" != "$id_a" ] || fail "model_ids does not follow the content"
 [ "$(correct_keypoints ring)" = all ] && [ "$(correct_keypoints cable)" = static ] &&
   [ "$(correct_keypoints particle)" = static ] || fail "correct_keypoints"
+# train keeps the stamp of the runs made before train_named; a study's extra arguments are
+# stamped and passed on (a stand-in binary records its arguments)
+RUNS="$tmp/runs" DPGA="$tmp/fake"
+printf '#!/bin/sh\necho "$@" > "%s/args"\n' "$tmp" > "$tmp/fake" && chmod +x "$tmp/fake"
+base="train --config $CONFIG --variant default --data $RUNS/data/ring.h5 --steps $STEPS --seed 1"
+train ring default 1
+[ "$(cat "$RUNS/ring/default_s1/run.args")" = "$base" ] || fail "train's stamp changed: $(cat "$RUNS/ring/default_s1/run.args")"
+train_named ring default 1 default_kpn2_s1 --keypoint-noise 2
+[ "$(cat "$RUNS/ring/default_kpn2_s1/run.args")" = "$base --keypoint-noise 2" ] || fail "extra arguments not stamped"
+grep -q -- "--out $RUNS/ring/default_kpn2_s1 .*--keypoint-noise 2\$" "$tmp/args" || fail "extra arguments not passed: $(cat "$tmp/args")"
 echo "ok"
