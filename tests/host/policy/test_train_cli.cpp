@@ -61,6 +61,8 @@ class TrainCli : public ::testing::Test {
     EXPECT_NE(r.err.find("error"), std::string::npos) << r.err;
     EXPECT_NE(r.err.find(what), std::string::npos) << "expected '" << what << "' in: " << r.err;
   }
+  void expect_recorded_and_kept_on_resume(const std::string& name, const std::string& flag, const std::string& key,
+                                          const nlohmann::json& value);
   std::vector<std::string> log_without_wall(const std::string& run) {
     std::vector<std::string> rows;
     std::stringstream ss(test::read_text(dir_ + "/" + run + "/log.csv"));
@@ -133,44 +135,36 @@ TEST_F(TrainCli, SigkillAndResumeEqualsUninterrupted) {
   EXPECT_GT(ej.at("baseline_mse").get<double>(), 0.0);
 }
 
-// `--routing-per keypoint` is recorded in the checkpoint's config, changes the training (other
-// routing draws), and a resumed run keeps it without the flag, reproducing the uninterrupted run.
-TEST_F(TrainCli, RoutingPerKeypointIsRecordedAndKeptOnResume) {
-  Result a = run(train("route_full", "--routing-per keypoint"));
+// A training option FLAG: recorded in the final checkpoint's config at loss.KEY, it changes the
+// training against the same run without it, and a run with it killed after step 6 resumes
+// without the flag (the checkpoint's value) to the uninterrupted run's log.
+void TrainCli::expect_recorded_and_kept_on_resume(const std::string& name, const std::string& flag,
+                                                  const std::string& key, const nlohmann::json& value) {
+  Result a = run(train(name + "_full", flag));
   ASSERT_EQ(a.exit_code(), 0) << a.err;
-  EXPECT_EQ(policy::load_checkpoint(dir_ + "/route_full/final.ckpt").meta.at("config").at("loss").at("routing_per"),
-            "keypoint");
-  Result slot = run(train("route_slot"));
-  ASSERT_EQ(slot.exit_code(), 0) << slot.err;
-  EXPECT_NE(log_without_wall("route_full"), log_without_wall("route_slot"));
-  Result k = run(train("route_killed", "--routing-per keypoint --kill-after 6"));
+  EXPECT_EQ(policy::load_checkpoint(dir_ + "/" + name + "_full/final.ckpt").meta.at("config").at("loss").at(key), value);
+  Result plain = run(train(name + "_plain"));
+  ASSERT_EQ(plain.exit_code(), 0) << plain.err;
+  EXPECT_NE(log_without_wall(name + "_full"), log_without_wall(name + "_plain"));
+  Result k = run(train(name + "_killed", flag + " --kill-after 6"));
   EXPECT_TRUE(k.killed()) << "status " << k.status << " " << k.err;
   Result r = run("train --config " + dir_ + "/tiny.json --data " + dir_ + "/tiny.h5 --out " + dir_ +
-                 "/route_killed --val-every 3 --threads 2 --quiet --resume");
+                             "/" + name + "_killed --val-every 3 --threads 2 --quiet --resume");
   ASSERT_EQ(r.exit_code(), 0) << r.err;
-  EXPECT_EQ(log_without_wall("route_killed"), log_without_wall("route_full"));
-  // Resuming it as the other mode is another config.
+  EXPECT_EQ(log_without_wall(name + "_killed"), log_without_wall(name + "_full"));
+}
+
+// `--routing-per keypoint` (other routing draws); resuming it as the other mode is another config.
+TEST_F(TrainCli, RoutingPerKeypointIsRecordedAndKeptOnResume) {
+  expect_recorded_and_kept_on_resume("route", "--routing-per keypoint", "routing_per", "keypoint");
   Result o = run("train --config " + dir_ + "/tiny.json --data " + dir_ + "/tiny.h5 --out " + dir_ +
                  "/route_killed --val-every 3 --threads 2 --quiet --resume --routing-per slot");
   expect_one_line_error(o, "routing_per");
 }
 
-// --keypoint-noise: recorded in the checkpoint's config, changes the training, and a killed noisy
-// run resumes exactly (the noise is a stream of (seed, step) like every other draw).
+// `--keypoint-noise`: the noise is a stream of (seed, step) like every other draw.
 TEST_F(TrainCli, KeypointNoiseIsRecordedAndResumesExactly) {
-  Result a = run(train("kpn_full", "--keypoint-noise 2"));
-  ASSERT_EQ(a.exit_code(), 0) << a.err;
-  EXPECT_EQ(policy::load_checkpoint(dir_ + "/kpn_full/final.ckpt").meta.at("config").at("loss").at("keypoint_noise_px"),
-            2.0);
-  Result clean = run(train("kpn_clean"));
-  ASSERT_EQ(clean.exit_code(), 0) << clean.err;
-  EXPECT_NE(log_without_wall("kpn_full"), log_without_wall("kpn_clean"));
-  Result k = run(train("kpn_killed", "--keypoint-noise 2 --kill-after 6"));
-  EXPECT_TRUE(k.killed()) << "status " << k.status << " " << k.err;
-  Result r = run("train --config " + dir_ + "/tiny.json --data " + dir_ + "/tiny.h5 --out " + dir_ +
-                 "/kpn_killed --val-every 3 --threads 2 --quiet --resume");
-  ASSERT_EQ(r.exit_code(), 0) << r.err;
-  EXPECT_EQ(log_without_wall("kpn_killed"), log_without_wall("kpn_full"));
+  expect_recorded_and_kept_on_resume("kpn", "--keypoint-noise 2", "keypoint_noise_px", 2.0);
 }
 
 // `dpga export`: EMA weights + metadata with the task, same offline results as the full
