@@ -149,7 +149,7 @@ void TrainCli::expect_recorded_and_kept_on_resume(const std::string& name, const
   Result k = run(train(name + "_killed", flag + " --kill-after 6"));
   EXPECT_TRUE(k.killed()) << "status " << k.status << " " << k.err;
   Result r = run("train --config " + dir_ + "/tiny.json --data " + dir_ + "/tiny.h5 --out " + dir_ +
-                             "/" + name + "_killed --val-every 3 --threads 2 --quiet --resume");
+               "/" + name + "_killed --val-every 3 --threads 2 --quiet --resume");
   ASSERT_EQ(r.exit_code(), 0) << r.err;
   EXPECT_EQ(log_without_wall(name + "_killed"), log_without_wall(name + "_full"));
 }
