@@ -8,6 +8,8 @@
 #include <cmath>
 #include <filesystem>
 
+#include "dpga_shared/gaussian.h"
+#include "dpga_shared/model_format.h"
 #include "policy/float_policy.h"
 #include "policy/offline_eval.h"
 #include "policy/trainer.h"
@@ -190,4 +192,16 @@ TEST(OfflineEval, MetricsOnHeldOutEpisodes) {
   data::Episode plain = test::tiny_episode(20, 2, false);
   EXPECT_THROW(offline_eval(p, {&plain}, o), Error);
   fs::remove_all(dir);
+}
+
+// NoiseSource::kTarget draws exactly the target library's Q12 stream (chunked: a count above the
+// 64-entry buffer, a start inside a Philox block).
+TEST(FloatPolicy, TargetNoiseIsTheTargetsQ12Stream) {
+  const size_t n = 150;
+  const uint64_t first = 7;
+  std::vector<int16_t> q(n);
+  gaussian_fill_q12(q.data(), n, 0xABCDEFull, fmt::kNoiseStream, first);
+  std::vector<float> f(n);
+  target_noise(0xABCDEFull, first, f.data(), n);
+  for (size_t i = 0; i < n; ++i) ASSERT_EQ(f[i], q[i] / 4096.0f) << i;
 }
