@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cli/command.h"
+#include "dpga/dpga.h"
 #include "eval/report.h"
 #include "eval/rollout.h"
 #include "sim/conditions.h"
@@ -28,6 +29,9 @@ struct EvalArgs {
   double ddim_eta = -1;
   uint64_t seed = 0;
   double click_noise = 0, track_noise = 0;
+  std::string track_loss = "hold";
+  double track_min_ncc = 0;
+  int track_template = 11;
   bool json = false, quiet = false;
 } args;
 
@@ -167,6 +171,13 @@ void run() {
   require(args.sampler_noise == "host" || args.sampler_noise == "target",
           "--sampler-noise must be host or target, not '" + args.sampler_noise + "'");
   ro.sampling.target_noise = args.sampler_noise == "target";
+  require(args.track_loss == "hold" || args.track_loss == "release",
+          "--track-loss must be hold or release, not '" + args.track_loss + "'");
+  ro.track_loss.release = args.track_loss == "release";
+  ro.track_loss.min_ncc = args.track_min_ncc;
+  ro.track_loss.template_side = args.track_template;
+  (void)eval::to_target_rule(ro.track_loss);  // range checks with the flags' names, before any work
+  require(!ro.track_truth || ro.track_loss.is_default(), "--track truth has no lost tracks: it takes no --track-loss / --track-min-ncc");
   if (!args.out.empty()) {
     fs::create_directories(args.out);
     check_writable_destination(args.out + "/rollouts.csv");
@@ -293,6 +304,12 @@ dpga::cli::Command eval_command("eval", "closed-loop rollouts in simulation: suc
                  "same seed: float and .dpga rollouts paired, for `--paired`)");
   app.add_option("--track-noise", args.track_noise,
                  "sigma px of noise on the tracked keypoints fed to the model every step (float models)");
+  app.add_option("--track-loss", args.track_loss,
+                 "a lost dynamic override: hold (default: at its last position, tracked on) | release (the "
+                 "prediction path from then on, as a lost training label)");
+  app.add_option("--track-min-ncc", args.track_min_ncc,
+                 "template (occlusion) check: lost when the NCC to the frame-0 patch falls below it, 0 = off (default)");
+  app.add_option("--track-template", args.track_template, "template check: patch side, odd, 3..15 (default 11)");
   app.add_option("--track", args.track,
                  "tracker (default: the target's LK tracker) | truth (study: dynamic overrides follow the projected truth; float models)");
   app.add_option("--label", args.label, "the table's Policy column (default DP-GA / DP / MOP)");

@@ -12,12 +12,18 @@
 //   p->track(frame);                                   // frames between policy calls
 //
 // A lost track keeps the keypoint at its last tracked position and is tracked on from there, in
-// both implementations (the target library's documented behaviour, mirrored by the float one);
-// each lost keypoint-frame is counted in lost_track_frames().
+// both implementations (the target library's default rule, mirrored by the float one); with
+// TrackLoss::release the override ends instead (the prediction path), and TrackLoss::min_ncc adds
+// the target's template (occlusion) check. Each lost keypoint-frame is counted in
+// lost_track_frames() (a released keypoint once).
 #include <cstdint>
 #include <memory>
 #include <string>
 #include <vector>
+
+namespace dpga {
+struct TrackLossRule;
+}
 
 namespace dpga::eval {
 
@@ -49,6 +55,15 @@ struct Overrides {
   std::vector<uint8_t> dynamic; // [K] 1 = tracked from frame to frame, 0 = stays where clicked
 };
 
+// What a lost track of an overridden dynamic keypoint does: the target's TrackLossRule
+// (docs/fixed-point.md 6.1) with the NCC threshold as a fraction.
+struct TrackLoss {
+  bool release = false;   // false: hold at the last position; true: end the override
+  int template_side = 11; // template check patch side, odd, 3..15
+  double min_ncc = 0;     // template check threshold in [0, 1]; 0 = no check
+  bool is_default() const { return !release && min_ncc == 0; }
+};
+
 struct StepResult {
   std::vector<double> actions;       // [Ta*Da] raw absolute targets
   std::vector<double> keypoints_px;  // [C*K*2] predicted for this frame (empty when none)
@@ -73,6 +88,8 @@ class EvalPolicy {
   virtual std::vector<double> predict_keypoints(const Frame& frame) = 0;
   // Frames on which an overridden dynamic keypoint was lost since reset (one per keypoint-frame).
   virtual int lost_track_frames() const = 0;
+  // The rule for lost tracks from the next reset() on (throws dpga::Error out of range).
+  virtual void set_track_loss(const TrackLoss& rule) = 0;
   // Study aid: Gaussian noise (sigma px, seeded) added to the overridden keypoints fed to the
   // model at every observe/act (the tracker's own state stays clean). Call after reset(). The
   // target library does not expose its override positions, so it throws there.
@@ -89,6 +106,10 @@ struct FloatSampling {
   bool target_noise = false;
   bool is_default() const { return !ddpm && ddim_steps == 0 && ddim_eta < 0 && !target_noise; }
 };
+
+// The target's rule for a TrackLoss (both implementations use it); throws dpga::Error with the
+// flag's name when a field is out of range.
+TrackLossRule to_target_rule(const TrackLoss& rule);
 
 // `.dpga` -> target library, anything else -> float checkpoint. Throws dpga::Error (also for a
 // non-default `sampling` with a .dpga, which has its DDIM coefficients baked in).

@@ -89,6 +89,8 @@ class FloatEvalPolicy : public EvalPolicy {
     }
     any_ = false;
     for (uint8_t m : ovr_.mask) any_ = any_ || m;
+    episode_rule_ = rule_;
+    templates_.assign(static_cast<size_t>(C) * K, {});
     frames_ = 0;
     lost_ = 0;
     noise_px_ = 0;
@@ -124,6 +126,8 @@ class FloatEvalPolicy : public EvalPolicy {
       rgb_to_gray(f.rgb[c], W, H, 3 * W, gray_[c].data(), W);
       if (frames_ == 0) {
         tracker_set_reference(&trackers_[c], gray_[c].data(), W);
+        for (int k = 0; k < K && episode_rule_.min_ncc_q15 > 0; ++k)
+          if (ovr_.mask[c * K + k] && dynamic_[k]) take_patch(c, ovr_.pixels[2 * (c * K + k)], ovr_.pixels[2 * (c * K + k) + 1], templates_[c * K + k]);
         continue;
       }
       std::vector<TrackPoint> pts(K), next(K);
@@ -133,12 +137,21 @@ class FloatEvalPolicy : public EvalPolicy {
       require(tracker_track(&trackers_[c], gray_[c].data(), W, pts.data(), next.data(), st.data(), nullptr, K) == kOk,
               "tracker_track failed");
       for (int k = 0; k < K; ++k) {
-        if (!ovr_.mask[c * K + k] || !dynamic_[k]) continue;
+        const int i = c * K + k;
+        if (!ovr_.mask[i] || !dynamic_[k]) continue;
+        if (st[k] == kTrackOk && episode_rule_.min_ncc_q15 > 0) {  // the target's template check
+          std::vector<uint8_t> now;
+          take_patch(c, next[k], now);
+          if (tracker_patch_ncc_q15(templates_[i].data(), now.data(), episode_rule_.template_side) <
+              episode_rule_.min_ncc_q15)
+            st[k] = kTrackLostOcclusion;
+        }
         if (st[k] == kTrackOk) {
-          ovr_.pixels[2 * (c * K + k)] = next[k].x / 65536.0;
-          ovr_.pixels[2 * (c * K + k) + 1] = next[k].y / 65536.0;
+          ovr_.pixels[2 * i] = next[k].x / 65536.0;
+          ovr_.pixels[2 * i + 1] = next[k].y / 65536.0;
         } else {
-          ++lost_;  // keep the last position
+          ++lost_;  // keep the last position, or (release) end the override
+          if (episode_rule_.release) ovr_.mask[i] = 0, ovr_.pixels[2 * i] = 0, ovr_.pixels[2 * i + 1] = 0;
         }
       }
     }
@@ -168,12 +181,23 @@ class FloatEvalPolicy : public EvalPolicy {
   }
 
   int lost_track_frames() const override { return lost_; }
+  void set_track_loss(const TrackLoss& rule) override { rule_ = to_target_rule(rule); }
   void set_keypoint_noise(double sigma_px, uint64_t seed) override {
     noise_px_ = sigma_px;
     noise_state_ = seed;
   }
 
  private:
+  // The template-check patch of camera c's grey frame around a point (pixels or Q16).
+  void take_patch(int c, TrackPoint p, std::vector<uint8_t>& out) const {
+    out.resize(static_cast<size_t>(episode_rule_.template_side) * episode_rule_.template_side);
+    require(tracker_patch_u8(gray_[c].data(), info_.width, info_.height, info_.width, p, episode_rule_.template_side,
+                             out.data()) == kOk,
+            "tracker_patch_u8 failed");
+  }
+  void take_patch(int c, double u, double v, std::vector<uint8_t>& out) const {
+    take_patch(c, TrackPoint{to_q16(u), to_q16(v)}, out);
+  }
   // The overrides the model sees: the tracked positions, plus the study noise if set.
   const policy::KeypointOverridePx& fed() {
     fed_ = ovr_;
@@ -219,6 +243,8 @@ class FloatEvalPolicy : public EvalPolicy {
   int frames_ = 0, lost_ = 0;
   std::vector<Tracker> trackers_;
   std::vector<std::vector<uint8_t>> tracker_mem_, gray_;
+  TrackLossRule rule_ = policy_default_track_loss_rule(), episode_rule_ = rule_;
+  std::vector<std::vector<uint8_t>> templates_;  // [C*K] frame-0 patches of the template check
 };
 
 }  // namespace

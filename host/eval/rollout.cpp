@@ -92,7 +92,18 @@ std::string correction_column(const RolloutOptions& o) {
       if (ch == ',') ch = '+';
     col += "[" + spec + "]";
   }
-  return col + (o.track_truth ? "+truth" : "");
+  col += o.track_truth ? "+truth" : "";
+  // A different track-loss rule is a different correction (its own table row).
+  if (o.correction != Correction::kNone || !o.clicks.empty()) {
+    if (o.track_loss.release) col += "+release";
+    if (o.track_loss.min_ncc > 0) {
+      char b[32];
+      std::snprintf(b, sizeof b, "+ncc%g", o.track_loss.min_ncc);
+      col += b;
+      if (o.track_loss.template_side != 11) col += "/" + std::to_string(o.track_loss.template_side);
+    }
+  }
+  return col;
 }
 }  // namespace
 
@@ -245,6 +256,7 @@ RolloutResult run_rollout(EvalPolicy& policy, const RolloutSpec& spec, const Rol
   Overrides ov;
   if (ro.correction != Correction::kNone || !ro.clicks.empty())
     ov = first_frame_overrides(info, truth_pixels(env), dynamic, ro, click_seed(spec));
+  policy.set_track_loss(o.track_loss);
   policy.reset(ov);
   if (o.track_noise_px > 0) policy.set_keypoint_noise(o.track_noise_px, mix(click_seed(spec), 0x7EACull));
 

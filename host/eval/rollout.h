@@ -61,6 +61,7 @@ struct RolloutOptions {
   double track_noise_px = 0;     // sigma of noise on the keypoints fed to the model (float only)
   bool track_truth = false;      // study: overridden dynamic keypoints follow the projected truth
                                  // every frame instead of the LK tracker (float only)
+  TrackLoss track_loss;          // lost dynamic overrides: hold (default) / release, template check
   FloatSampling sampling;        // float checkpoints: DDIM (default) / DDPM, DDIM step count
   std::string video_path;        // "" = no video; else an .avi with keypoints drawn (run_rollout)
   std::string video_dir;         // run_rollouts: a video of the first rollout per policy x condition

@@ -90,6 +90,8 @@ class TargetEvalPolicy : public EvalPolicy {
           if (o.mask[c * K + k])
             list.push_back({c, k, {to_q16(o.px[2 * (c * K + k)]), to_q16(o.px[2 * (c * K + k) + 1])}});
     }
+    const Status r = policy_set_track_loss_rule(&policy_, rule_);
+    require(r == kOk, std::string("policy_set_track_loss_rule: ") + status_name(r));
     const Status s = policy_reset(&policy_, list.data(), static_cast<int32_t>(list.size()));
     require(s == kOk, std::string("policy_reset: ") + status_name(s));
     lost_ = 0;
@@ -136,6 +138,7 @@ class TargetEvalPolicy : public EvalPolicy {
   }
 
   int lost_track_frames() const override { return lost_; }
+  void set_track_loss(const TrackLoss& rule) override { rule_ = to_target_rule(rule); }
   void set_keypoint_noise(double sigma_px, uint64_t) override {
     require(sigma_px == 0, "--track-noise is not supported for .dpga models (the target keeps its overrides)");
   }
@@ -178,9 +181,18 @@ class TargetEvalPolicy : public EvalPolicy {
   std::vector<TrackPoint> tracked_;
   std::vector<uint8_t> status_;
   int lost_ = 0;
+  TrackLossRule rule_ = policy_default_track_loss_rule();
 };
 
 }  // namespace
+
+TrackLossRule to_target_rule(const TrackLoss& r) {
+  require(r.template_side >= 3 && r.template_side <= kTrackTemplateMax && r.template_side % 2 == 1,
+          "--track-template must be odd, 3.." + std::to_string(kTrackTemplateMax) + " (got " +
+              std::to_string(r.template_side) + ")");
+  require(r.min_ncc >= 0 && r.min_ncc <= 1, "--track-min-ncc must be in [0, 1]");
+  return TrackLossRule{r.release ? 1 : 0, r.template_side, static_cast<int32_t>(std::lround(r.min_ncc * 32768))};
+}
 
 std::unique_ptr<EvalPolicy> load_target_policy(const std::string& path) {
   return std::make_unique<TargetEvalPolicy>(path);

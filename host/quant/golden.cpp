@@ -126,11 +126,11 @@ std::vector<GoldenFrame> synthetic_golden_frames(const fmt::Dims& d, int count, 
 }
 
 GoldenInputs plan_golden_episodes(const fmt::Dims& d, std::vector<GoldenFrame> frames, uint64_t seed) {
-  constexpr int kEpisodes = 7;
+  constexpr int kEpisodes = 9, kSequential = 7;  // 7, 8: frame jumps, template check
   const uint8_t pattern[] = {kCallStep, kCallTrack, kCallTrack, kCallObserve, kCallStep, kCallTrack, kCallObserve, kCallStep};
   const int N = static_cast<int>(sizeof pattern), K = d.keypoints, C = d.cameras;
-  require(static_cast<int>(frames.size()) >= kEpisodes + N - 1,
-          "golden: need at least " + std::to_string(kEpisodes + N - 1) + " frames");
+  require(static_cast<int>(frames.size()) >= kSequential + N - 1,  // the jumps stay within frames 0..13
+          "golden: need at least " + std::to_string(kSequential + N - 1) + " frames");
   GoldenInputs in;
   in.frames = std::move(frames);
   nn::Rng rng(seed, 0x601d);
@@ -138,7 +138,8 @@ GoldenInputs plan_golden_episodes(const fmt::Dims& d, std::vector<GoldenFrame> f
   for (int e = 0; e < kEpisodes; ++e) {
     GoldenEpisode ep;
     for (int j = 0; j < N; ++j) {
-      const int f = e + j;
+      const int jumps[] = {0, 1, 2, 13, 3, 12, 4, 11};
+      const int f = e < kSequential ? e + j : jumps[j];
       ep.frame_ids.push_back(f);
       ep.calls.push_back(pattern[j]);
       std::vector<int32_t> st = in.frames[f].state_q16;
@@ -146,14 +147,16 @@ GoldenInputs plan_golden_episodes(const fmt::Dims& d, std::vector<GoldenFrame> f
       ep.state_q16.insert(ep.state_q16.end(), st.begin(), st.end());
       ep.seeds.push_back(static_cast<int64_t>(rng.next_u64()));
     }
-    const std::vector<int32_t>& lab = in.frames[e].label_px;
+    const std::vector<int32_t>& lab = in.frames[ep.frame_ids[0]].label_px;
+    if (e >= kSequential) ep.track_loss_rule = {e == kSequential ? 1 : 0, 11, 29491};  // NCC 0.9
     for (int c = 0; c < C && d.variant != fmt::kVariantDp; ++c)  // dp takes no prompts
       for (int k = 0; k < K; ++k) {
         // Keypoint 0 of each camera is the task's dynamic one in every task (docs/sim.md).
-        const bool first = k == 0, pick = e == 1 || e == 5 ? first : e == 2 ? !first : e == 3 || e == 4 || e == 6;
+        const bool first = k == 0,
+                   pick = e == 1 || e == 5 ? first : e == 2 ? !first : e == 3 || e == 4 || e >= 6;
         if (!pick) continue;
         int32_t x = lab[2 * (c * K + k)], y = lab[2 * (c * K + k) + 1];
-        if (e == 2 || e == 3) x += offset(3), y += offset(3);                       // a person's click
+        if (e == 2 || e == 3 || e >= kSequential) x += offset(3), y += offset(3);  // a person's click
         if (e == 4) x = k % 2 == 0 ? -5 * 65536 : (d.image_width + 7) * 65536, y = (d.image_height + 3) * 65536;
         if (e == 6) x = static_cast<int32_t>(rng.uniform() * (d.image_width - 1) * 65536),
                     y = static_cast<int32_t>(rng.uniform() * (d.image_height - 1) * 65536);  // anywhere
@@ -189,6 +192,13 @@ GoldenSet make_golden(const QuantizedModel& m, const std::vector<uint8_t>& blob,
     g[p + "state_q16"] = arr(fmt::kI32, ep.state_q16);
     g[p + "seeds"] = GoldenArray{fmt::kI64, ep.seeds};
     g[p + "clicks"] = arr(fmt::kI32, ep.clicks);
+    IntTrackLossRule rule;
+    if (!ep.track_loss_rule.empty()) {
+      require(ep.track_loss_rule.size() == 3, "golden: track_loss_rule needs 3 values");
+      g[p + "track_loss_rule"] = arr(fmt::kI32, ep.track_loss_rule);
+      rule = {ep.track_loss_rule[0], ep.track_loss_rule[1], ep.track_loss_rule[2]};
+    }
+    pol.set_track_loss_rule(rule);
     std::vector<IntClick> clicks;
     for (size_t i = 0; i + 3 < ep.clicks.size(); i += 4)
       clicks.push_back({ep.clicks[i], ep.clicks[i + 1], ep.clicks[i + 2], ep.clicks[i + 3]});
@@ -257,6 +267,7 @@ GoldenInputs golden_inputs(const GoldenSet& g) {
     ep.state_q16 = i32(p + "state_q16");
     ep.seeds = get(p + "seeds");
     ep.clicks = i32(p + "clicks");
+    if (g.count(p + "track_loss_rule")) ep.track_loss_rule = i32(p + "track_loss_rule");
     in.episodes.push_back(std::move(ep));
   }
   return in;

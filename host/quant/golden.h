@@ -38,16 +38,20 @@ struct GoldenEpisode {
   std::vector<int32_t> state_q16;  // [N][Ds] (the frame's state, or extremes)
   std::vector<int64_t> seeds;      // [N] DDIM noise seeds (bit patterns of uint64)
   std::vector<int32_t> clicks;     // [n][4] camera, keypoint, x_q16, y_q16 (policy_reset)
+  std::vector<int32_t> track_loss_rule;  // [3] release, template side, min NCC Q15 set before the
+                                         // reset (policy_set_track_loss_rule); empty = the default
 };
 struct GoldenInputs {
   std::vector<GoldenFrame> frames;
   std::vector<GoldenEpisode> episodes;
 };
 
-// The fixed plan of golden episodes over a frame pool of consecutive frames (at least 14): seven
-// episodes of 8 calls (step, track, track, observe, step, track, observe, step) on frames e..e+7,
-// without overrides, with dynamic / static / all keypoints clicked near their labels, clicks
-// outside the image, and extreme proprioception. 21 policy steps in all.
+// The fixed plan of golden episodes over a frame pool of consecutive frames (at least 14): nine
+// episodes of 8 calls (step, track, track, observe, step, track, observe, step). Episodes 0-6 on
+// frames e..e+7: without overrides, with dynamic / static / all keypoints clicked near their
+// labels, clicks outside the image, and extreme proprioception. Episodes 7-8 jump between
+// distant frames (0, 1, 2, 13, 3, 12, ...) with every keypoint clicked and the template check at NCC
+// 0.9, releasing (7) and holding (8) lost overrides. 27 policy steps in all.
 GoldenInputs plan_golden_episodes(const fmt::Dims& d, std::vector<GoldenFrame> frames, uint64_t seed);
 // A pool of synthetic frames (no dataset at hand): the quantizer's synthetic scenes, random
 // states and labels.

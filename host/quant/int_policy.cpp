@@ -20,9 +20,19 @@ bool IntPolicy::dynamic(int c, int k) const {
   return i < m_.keypoint_dynamic.size() && m_.keypoint_dynamic[i] != 0;
 }
 
+void IntPolicy::set_track_loss_rule(const IntTrackLossRule& rule) {
+  require(rule.release == 0 || rule.release == 1, "int policy: release must be 0 or 1");
+  require(rule.template_side >= 3 && rule.template_side <= 15 && rule.template_side % 2 == 1,
+          "int policy: template side must be odd, 3..15");
+  require(rule.min_ncc_q15 >= 0 && rule.min_ncc_q15 <= 32768, "int policy: min NCC must be in 0..32768 (Q15)");
+  next_rule_ = rule;
+}
+
 void IntPolicy::reset(const std::vector<IntClick>& clicks) {
   const fmt::Dims& d = m_.dims;
   const size_t CK = static_cast<size_t>(d.cameras) * d.keypoints;
+  rule_ = next_rule_;
+  templates_.assign(CK, {});
   overridden_.assign(CK, 0);
   override_px_.assign(2 * CK, 0);
   status_.assign(CK, 0);
@@ -41,7 +51,8 @@ void IntPolicy::reset(const std::vector<IntClick>& clicks) {
   }
 }
 
-// Overridden dynamic keypoints follow the frame; a lost one keeps its last position.
+// Overridden dynamic keypoints follow the frame; a lost one (LK or template check) keeps its
+// last position, or with a releasing rule stops being overridden.
 void IntPolicy::track_frame(const std::vector<const uint8_t*>& rgb) {
   const fmt::Dims& d = m_.dims;
   const int K = d.keypoints, W = d.image_width, H = d.image_height;
@@ -53,6 +64,12 @@ void IntPolicy::track_frame(const std::vector<const uint8_t*>& rgb) {
     const std::vector<uint8_t> gray = rgb_to_gray_ref(rgb[c], W, H);
     if (tracked_frames_ == 0) {
       trackers_[c].set_reference(gray.data());
+      for (int k = 0; k < K && rule_.min_ncc_q15 > 0; ++k) {
+        const size_t i = static_cast<size_t>(c) * K + k;
+        if (overridden_[i] && dynamic(c, k))
+          templates_[i] = template_patch_ref(gray.data(), W, H, override_px_[2 * i], override_px_[2 * i + 1],
+                                             rule_.template_side);
+      }
       continue;
     }
     std::vector<std::pair<int32_t, int32_t>> prev(K);
@@ -61,12 +78,18 @@ void IntPolicy::track_frame(const std::vector<const uint8_t*>& rgb) {
     for (int k = 0; k < K; ++k) {
       const size_t i = static_cast<size_t>(c) * K + k;
       if (!overridden_[i] || !dynamic(c, k)) continue;
-      status_[i] = r[k].status;
-      if (r[k].status == 0) {
+      uint8_t status = r[k].status;
+      if (status == IntTracker::kOk && rule_.min_ncc_q15 > 0) {
+        const std::vector<uint8_t> now = template_patch_ref(gray.data(), W, H, r[k].x_q16, r[k].y_q16, rule_.template_side);
+        if (patch_ncc_q15_ref(templates_[i], now) < rule_.min_ncc_q15) status = IntTracker::kLostOcclusion;
+      }
+      status_[i] = status;
+      if (status == IntTracker::kOk) {
         override_px_[2 * i] = r[k].x_q16;
         override_px_[2 * i + 1] = r[k].y_q16;
       } else {
         ++lost_[i];
+        if (rule_.release) overridden_[i] = 0, override_px_[2 * i] = 0, override_px_[2 * i + 1] = 0;
       }
     }
   }

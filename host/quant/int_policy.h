@@ -23,6 +23,13 @@ struct IntClick {
   int32_t camera = 0, keypoint = 0, x_q16 = 0, y_q16 = 0;
 };
 
+// The target's TrackLossRule (docs/fixed-point.md 6.1): release a lost override, template check.
+struct IntTrackLossRule {
+  int release = 0;         // 0 hold, 1 release
+  int template_side = 11;  // odd, 3..15
+  int min_ncc_q15 = 0;     // 0 = no template check, up to 32768
+};
+
 struct IntStepTrace {
   std::vector<int32_t> tracked_px;      // [C*K][2]
   std::vector<uint8_t> track_status;    // [C*K]
@@ -40,6 +47,8 @@ class IntPolicy {
  public:
   explicit IntPolicy(const QuantizedModel& m);
 
+  // The rule the next reset takes for its episode (throws dpga::Error when out of range).
+  void set_track_loss_rule(const IntTrackLossRule& rule);
   void reset(const std::vector<IntClick>& clicks);
   IntStepTrace track(const std::vector<const uint8_t*>& rgb);
   IntStepTrace observe(const std::vector<const uint8_t*>& rgb, const int32_t* state_q16);
@@ -64,6 +73,8 @@ class IntPolicy {
   std::vector<uint8_t> status_;          // [C*K]
   std::vector<int32_t> lost_;            // [C*K]
   std::deque<Encoded> history_;          // oldest first, at most obs_horizon
+  IntTrackLossRule next_rule_, rule_;    // set / of this episode
+  std::vector<std::vector<uint8_t>> templates_;  // [C*K] frame-0 patches (template check)
   int tracked_frames_ = 0;
 };
 

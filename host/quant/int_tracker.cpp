@@ -337,4 +337,42 @@ IntTracker::Result IntTracker::track_point(const Pyramid& prev, const Pyramid& n
   return res;
 }
 
+std::vector<uint8_t> template_patch_ref(const uint8_t* gray, int width, int height, int32_t x_q16, int32_t y_q16,
+                                        int side) {
+  require(side >= 3 && side <= 15 && side % 2 == 1, "template check: side must be odd, 3..15");
+  require(width > 0 && height > 0, "template check: empty image");
+  const int half = side / 2;
+  // Nearest pixel: floor((x + 1/2)) of the Q16 value.
+  const int64_t cx = static_cast<int64_t>(std::floor((static_cast<double>(x_q16) + 32768.0) / 65536.0));
+  const int64_t cy = static_cast<int64_t>(std::floor((static_cast<double>(y_q16) + 32768.0) / 65536.0));
+  std::vector<uint8_t> patch;
+  patch.reserve(static_cast<size_t>(side) * side);
+  for (int64_t y = cy - half; y <= cy + half; ++y)
+    for (int64_t x = cx - half; x <= cx + half; ++x) {
+      const int64_t yy = std::clamp<int64_t>(y, 0, height - 1), xx = std::clamp<int64_t>(x, 0, width - 1);
+      patch.push_back(gray[yy * width + xx]);
+    }
+  return patch;
+}
+
+int32_t patch_ncc_q15_ref(const std::vector<uint8_t>& a, const std::vector<uint8_t>& b) {
+  require(a.size() == b.size() && !a.empty(), "template check: patches of different sizes");
+  const int64_t n = static_cast<int64_t>(a.size());
+  int64_t sum_a = 0, sum_b = 0, sum_aa = 0, sum_bb = 0, sum_ab = 0;
+  for (size_t i = 0; i < a.size(); ++i) {
+    sum_a += a[i];
+    sum_b += b[i];
+    sum_aa += int64_t{a[i]} * a[i];
+    sum_bb += int64_t{b[i]} * b[i];
+    sum_ab += int64_t{a[i]} * b[i];
+  }
+  const int64_t var_a = n * sum_aa - sum_a * sum_a, var_b = n * sum_bb - sum_b * sum_b;
+  if (var_a == 0 || var_b == 0) return 0;
+  const int64_t cov = n * sum_ab - sum_a * sum_b;
+  const int64_t den = static_cast<int64_t>(isqrt(static_cast<uint64_t>(var_a)) * isqrt(static_cast<uint64_t>(var_b)));
+  // Division truncating toward zero, written out on magnitudes.
+  const int64_t mag = (cov < 0 ? -cov : cov) * 32768 / den;
+  return static_cast<int32_t>(std::clamp<int64_t>(cov < 0 ? -mag : mag, -32768, 32768));
+}
+
 }  // namespace dpga::quant

@@ -38,10 +38,18 @@ std::vector<uint8_t> rgb_to_gray_ref(const uint8_t* rgb, int width, int height);
 // One pyramid step (5x5 binomial, BORDER_REFLECT_101), §5; dst is ((w + 1) / 2) x ((h + 1) / 2).
 std::vector<uint8_t> pyr_down_ref(const std::vector<uint8_t>& src, int width, int height);
 
+// The policy's template check (docs/fixed-point.md 6.1): the side x side patch around the pixel
+// nearest to (x_q16, y_q16), border pixels repeated, and the Q15 NCC of two patches of one size
+// (0 if either is flat). Throws dpga::Error on a side outside 3..15 or not odd, or on patches of
+// different sizes.
+std::vector<uint8_t> template_patch_ref(const uint8_t* gray, int width, int height, int32_t x_q16, int32_t y_q16,
+                                        int side);
+int32_t patch_ncc_q15_ref(const std::vector<uint8_t>& a, const std::vector<uint8_t>& b);
+
 class IntTracker {
  public:
   // Values of the target's TrackStatus.
-  enum Status : uint8_t { kOk = 0, kLostOutOfImage = 1, kLostLowTexture = 2, kLostHighError = 3 };
+  enum Status : uint8_t { kOk = 0, kLostOutOfImage = 1, kLostLowTexture = 2, kLostHighError = 3, kLostOcclusion = 4 };
 
   struct Result {
     int32_t x_q16 = 0;  // updated position (its last estimate if lost)

@@ -98,7 +98,21 @@ void build_segment(const Model& m, const Policy& pol, const int32_t* state) {
 size_t policy_tracker_buffer_size(const Model* model) {
   if (!model_ready(model)) return 0;
   const fmt::Dims& d = model->dims;
-  return size_t(d.cameras) * (tracker_bytes(d) + size_t(d.image_width) * size_t(d.image_height));
+  const size_t templates = size_t(d.keypoints) * size_t(kTrackTemplateMax * kTrackTemplateMax);
+  return size_t(d.cameras) * (tracker_bytes(d) + size_t(d.image_width) * size_t(d.image_height) + templates);
+}
+
+TrackLossRule policy_default_track_loss_rule() { return TrackLossRule{0, 11, 0}; }
+
+Status policy_set_track_loss_rule(Policy* policy, const TrackLossRule& rule) {
+  if (policy == nullptr) return kErrNullPointer;
+  if (policy->magic != detail::kPolicyMagic) return kErrNotInitialized;
+  if ((rule.release != 0 && rule.release != 1) || rule.template_side < 3 ||
+      rule.template_side > kTrackTemplateMax || rule.template_side % 2 == 0 || rule.min_ncc_q15 < 0 ||
+      rule.min_ncc_q15 > 32768)
+    return kErrInvalidArgument;
+  policy->loss_rule = rule;
+  return kOk;
 }
 
 Status policy_init(Policy* policy, const Model* model, void* buffer, size_t size) {
@@ -115,7 +129,10 @@ Status policy_init(Policy* policy, const Model* model, void* buffer, size_t size
     b += tracker_bytes(d);
     policy->gray[c] = b;
     b += size_t(d.image_width) * size_t(d.image_height);
+    policy->templates[c] = b;
+    b += size_t(d.keypoints) * size_t(kTrackTemplateMax * kTrackTemplateMax);
   }
+  policy->loss_rule = policy_default_track_loss_rule();
   policy->model = model;
   policy->magic = detail::kPolicyMagic;
   return policy_reset(policy, nullptr, 0);
@@ -144,6 +161,7 @@ Status policy_reset(Policy* policy, const KeypointOverride* overrides, int32_t c
     policy->overridden[o.camera][o.keypoint] = 1;
     policy->override_px[o.camera][o.keypoint] = p;
   }
+  policy->episode_rule = policy->loss_rule;
   policy->frames = 0;
   policy->tracked_frames = 0;
   return kOk;
@@ -160,13 +178,17 @@ Status check_frame(const Policy* policy, const uint8_t* const* rgb) {
 }
 
 // Overridden dynamic keypoints follow the incoming frame; static ones stay where they were
-// clicked. The first frame after a reset only sets the reference. A lost track keeps the
-// override at its last tracked position (the status says so) and is tracked on from there.
+// clicked. The first frame after a reset only sets the reference (and takes the templates of
+// the episode's template check). A lost track (LK or template check) keeps the override at its
+// last tracked position (the status says so) and is tracked on from there, or, by a releasing
+// rule, ends the override (fixed-point.md 6.1).
 Status track_frame(Policy* policy, const uint8_t* const* rgb) {
   const Model& m = *policy->model;
   const fmt::Dims& d = m.dims;
   const int32_t W = d.image_width, H = d.image_height, K = d.keypoints;
   const uint8_t* dyn = m.blob + fmt::off::kKeypointDynamic;
+  const TrackLossRule& rule = policy->episode_rule;
+  const int32_t side = rule.template_side, patch_bytes = kTrackTemplateMax * kTrackTemplateMax;
   for (int32_t c = 0; c < d.cameras; ++c) {
     bool any = false;
     for (int32_t k = 0; k < K; ++k) any = any || (policy->overridden[c][k] && dyn[4 * c + k]);
@@ -174,6 +196,10 @@ Status track_frame(Policy* policy, const uint8_t* const* rgb) {
     rgb_to_gray(rgb[c], W, H, 3 * W, policy->gray[c], W);
     if (policy->tracked_frames == 0) {
       tracker_set_reference(&policy->trackers[c], policy->gray[c], W);
+      for (int32_t k = 0; k < K && rule.min_ncc_q15 > 0; ++k)
+        if (policy->overridden[c][k] && dyn[4 * c + k])
+          tracker_patch_u8(policy->gray[c], W, H, W, policy->override_px[c][k], side,
+                           policy->templates[c] + k * patch_bytes);
       continue;
     }
     TrackPoint pts[fmt::kMaxKeypoints];
@@ -183,9 +209,22 @@ Status track_frame(Policy* policy, const uint8_t* const* rgb) {
     if (s != kOk) return s;
     for (int32_t k = 0; k < K; ++k) {
       if (!policy->overridden[c][k] || !dyn[4 * c + k]) continue;
+      if (st[k] == kTrackOk && rule.min_ncc_q15 > 0) {
+        uint8_t patch[kTrackTemplateMax * kTrackTemplateMax];
+        tracker_patch_u8(policy->gray[c], W, H, W, pts[k], side, patch);
+        if (tracker_patch_ncc_q15(policy->templates[c] + k * patch_bytes, patch, side) < rule.min_ncc_q15)
+          st[k] = kTrackLostOcclusion;
+      }
       policy->track_status[c][k] = st[k];
-      if (st[k] == kTrackOk) policy->override_px[c][k] = pts[k];
-      else ++policy->lost_count[c][k];
+      if (st[k] == kTrackOk) {
+        policy->override_px[c][k] = pts[k];
+        continue;
+      }
+      ++policy->lost_count[c][k];
+      if (rule.release) {  // the prediction path from this frame on
+        policy->overridden[c][k] = 0;
+        policy->override_px[c][k] = TrackPoint{0, 0};
+      }
     }
   }
   ++policy->tracked_frames;

@@ -465,4 +465,41 @@ Status tracker_track(Tracker* tracker, const uint8_t* gray, int32_t stride, cons
   return kOk;
 }
 
+// ---- template check (docs/fixed-point.md 6.1) -------------------------------------------------
+Status tracker_patch_u8(const uint8_t* gray, int32_t width, int32_t height, int32_t stride, TrackPoint p,
+                        int32_t side, uint8_t* patch) {
+  if (gray == nullptr || patch == nullptr) return kErrNullPointer;
+  if (side < 3 || side > kTrackTemplateMax || side % 2 == 0 || width < 1 || height < 1 || stride < width)
+    return kErrInvalidArgument;
+  const int32_t h = (side - 1) / 2;
+  // Centre: the nearest pixel, (p + 2^15) >> 16 in int64 so INT32_MAX does not wrap.
+  const int64_t cx = (int64_t(p.x) + 32768) >> 16, cy = (int64_t(p.y) + 32768) >> 16;
+  for (int32_t i = -h; i <= h; ++i) {
+    int64_t y = cy + i;
+    y = y < 0 ? 0 : y >= height ? height - 1 : y;
+    const uint8_t* row = gray + size_t(y) * size_t(stride);
+    for (int32_t j = -h; j <= h; ++j) {
+      int64_t x = cx + j;
+      x = x < 0 ? 0 : x >= width ? width - 1 : x;
+      *patch++ = row[x];
+    }
+  }
+  return kOk;
+}
+
+int32_t tracker_patch_ncc_q15(const uint8_t* a, const uint8_t* b, int32_t side) {
+  if (a == nullptr || b == nullptr || side < 3 || side > kTrackTemplateMax || side % 2 == 0) return 0;
+  const int32_t n = side * side;
+  int64_t sa = 0, sb = 0, saa = 0, sbb = 0, sab = 0;
+  for (int32_t i = 0; i < n; ++i) {
+    const int64_t x = a[i], y = b[i];
+    sa += x, sb += y, saa += x * x, sbb += y * y, sab += x * y;
+  }
+  const int64_t va = n * saa - sa * sa, vb = n * sbb - sb * sb, cov = n * sab - sa * sb;
+  if (va == 0 || vb == 0) return 0;  // a flat patch carries no evidence
+  const int64_t den = int64_t(fx::isqrt_u64(uint64_t(va))) * int64_t(fx::isqrt_u64(uint64_t(vb)));
+  const int64_t q = cov * 32768 / den;
+  return int32_t(q < -32768 ? -32768 : q > 32768 ? 32768 : q);
+}
+
 }  // namespace dpga

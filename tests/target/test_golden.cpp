@@ -215,6 +215,17 @@ void run() {
       ov[i].px.x = int32_t(value(clicks, uint32_t(4 * i + 2)));
       ov[i].px.y = int32_t(value(clicks, uint32_t(4 * i + 3)));
     }
+    // The episode's track-loss rule (optional record; absent = the default).
+    const Record rule_rec = rec("track_loss_rule");
+    TrackLossRule rule = policy_default_track_loss_rule();
+    if (rule_rec.data != nullptr) {
+      DPGA_CHECK_EQ(rule_rec.count, 3u);
+      if (rule_rec.count != 3) return;
+      rule.release = int32_t(value(rule_rec, 0));
+      rule.template_side = int32_t(value(rule_rec, 1));
+      rule.min_ncc_q15 = int32_t(value(rule_rec, 2));
+    }
+    DPGA_CHECK_EQ(policy_set_track_loss_rule(&policy, rule), kOk);
     DPGA_CHECK_EQ(policy_reset(&policy, ov, n_clicks), kOk);
     for (uint32_t j = 0; j < calls.count; ++j) {
       // The frame from the pool, per camera (the pool stores [C][H][W][3]).

@@ -246,6 +246,117 @@ void test_policy() {
   DPGA_CHECK(guard_ok);
 }
 
+// The track-loss rule (docs/fixed-point.md 6.1): argument checks, the rule is the episode's
+// (taken at reset), a releasing rule ends a lost override, and the template check loses a track
+// whose window no longer looks like the clicked patch although LK still follows it.
+void test_track_loss_rule() {
+  const fmt::Dims d = test::tiny_dims(fmt::kVariantDefault);
+  Model m;
+  DPGA_CHECK_EQ(model_init(&m, g_blob, blob_size, g_arena, fmt::arena_bytes(d)), kOk);
+  Policy pol;
+  DPGA_CHECK_EQ(policy_init(&pol, &m, g_tracker, sizeof g_tracker), kOk);
+  const TrackLossRule def = policy_default_track_loss_rule();
+  DPGA_CHECK(def.release == 0 && def.template_side == 11 && def.min_ncc_q15 == 0);
+  DPGA_CHECK_EQ(pol.loss_rule.min_ncc_q15, 0);
+  const TrackLossRule bad[] = {{2, 11, 0}, {-1, 11, 0}, {0, 4, 0}, {0, 1, 0}, {0, 17, 0}, {0, 11, -1}, {0, 11, 32769}};
+  for (const TrackLossRule& r : bad) DPGA_CHECK_EQ(policy_set_track_loss_rule(&pol, r), kErrInvalidArgument);
+  DPGA_CHECK_EQ(policy_set_track_loss_rule(nullptr, def), kErrNullPointer);
+  DPGA_CHECK_EQ(policy_set_track_loss_rule(&pol, TrackLossRule{0, 15, 32768}), kOk);
+  DPGA_CHECK_EQ(policy_set_track_loss_rule(&pol, TrackLossRule{1, 3, 0}), kOk);
+
+  int32_t state[4] = {1 << 16, -(1 << 15), 3 << 14, 0};
+  const uint8_t* frames[1] = {g_rgb};
+  PolicyInput in{frames, state, 42};
+  Outputs o;
+  memset(&o, 0, sizeof o);
+  PolicyOutput po = wire(&o);
+  const KeypointOverride ov[2] = {{0, 0, {10 << 16, 12 << 16}}, {0, 1, {20 << 16, 8 << 16}}};
+  TrackPoint tp[2];
+  uint8_t ts[2];
+
+  // Release: the flat frame loses the dynamic track and ends its override; the static one stays.
+  DPGA_CHECK_EQ(policy_set_track_loss_rule(&pol, TrackLossRule{1, 11, 0}), kOk);
+  DPGA_CHECK_EQ(policy_reset(&pol, ov, 2), kOk);
+  DPGA_CHECK_EQ(policy_set_track_loss_rule(&pol, def), kOk);  // the next episode's, not this one's
+  make_frame(0, 0, 1);
+  DPGA_CHECK_EQ(policy_step(&pol, in, &po), kOk);
+  make_frame(1, 0, 1);
+  DPGA_CHECK_EQ(policy_track(&pol, frames, tp, ts), kOk);
+  DPGA_CHECK_EQ(ts[0], kTrackOk);
+  memset(g_rgb, 90, sizeof g_rgb);
+  DPGA_CHECK_EQ(policy_track(&pol, frames, tp, ts), kOk);
+  DPGA_CHECK(ts[0] != kTrackOk);
+  DPGA_CHECK_EQ(pol.overridden[0][0], 0);
+  DPGA_CHECK_EQ(tp[0].x, 0);
+  DPGA_CHECK_EQ(tp[0].y, 0);
+  DPGA_CHECK_EQ(tp[1].x, 20 << 16);
+  DPGA_CHECK_EQ(pol.lost_count[0][0], 1);
+  make_frame(2, 0, 1);
+  DPGA_CHECK_EQ(policy_step(&pol, in, &po), kOk);  // encoded with the prediction for keypoint 0
+  DPGA_CHECK_EQ(o.tracked[0].x, 0);
+  DPGA_CHECK(o.status[0] != kTrackOk);  // the status of the loss stays until the next reset
+  DPGA_CHECK_EQ(pol.lost_count[0][0], 1);
+  DPGA_CHECK_EQ(pol.overridden[0][1], 1);
+  // The next reset takes the default rule again: the same flat frame holds the override.
+  DPGA_CHECK_EQ(policy_reset(&pol, ov, 2), kOk);
+  make_frame(0, 0, 1);
+  DPGA_CHECK_EQ(policy_track(&pol, frames, tp, ts), kOk);
+  memset(g_rgb, 90, sizeof g_rgb);
+  DPGA_CHECK_EQ(policy_track(&pol, frames, tp, ts), kOk);
+  DPGA_CHECK(ts[0] != kTrackOk);
+  DPGA_CHECK_EQ(pol.overridden[0][0], 1);
+  DPGA_CHECK_EQ(tp[0].x, 10 << 16);
+
+  // Template check (hold): a shifted frame passes it; the same shift with a flat 7x7 block over
+  // the keypoint is still followed by LK (most of its 21 px window is unchanged) but fails the
+  // check; the position is held.
+  DPGA_CHECK_EQ(policy_set_track_loss_rule(&pol, TrackLossRule{0, 11, 29491}), kOk);
+  DPGA_CHECK_EQ(policy_reset(&pol, ov, 1), kOk);
+  make_frame(0, 0, 1);
+  DPGA_CHECK_EQ(policy_track(&pol, frames, tp, ts), kOk);
+  make_frame(1, 0, 1);
+  DPGA_CHECK_EQ(policy_track(&pol, frames, tp, ts), kOk);
+  DPGA_CHECK_EQ(ts[0], kTrackOk);
+  const TrackPoint held = tp[0];
+  make_frame(2, 0, 1);
+  for (int32_t y = 9; y < 16; ++y)
+    for (int32_t x = 9; x < 16; ++x) memset(g_rgb + 3 * (y * kW + x), 128, 3);
+  int32_t err[2];
+  {
+    // LK alone (the policy's tracker config) follows this frame: the check is what loses it.
+    alignas(4) static uint8_t mem[64 * 1024];
+    Tracker t;
+    const TrackerConfig tc = tracker_default_config(kW, kH);
+    DPGA_CHECK(tracker_state_size(tc) <= sizeof mem);
+    DPGA_CHECK_EQ(tracker_init(&t, tc, mem, sizeof mem), kOk);
+    static uint8_t g0[kW * kH], g1[kW * kH];
+    memcpy(g1, pol.gray[0], sizeof g1);  // frame 1's grey, kept by the policy
+    DPGA_CHECK_EQ(tracker_set_reference(&t, g1, kW), kOk);
+    rgb_to_gray(g_rgb, kW, kH, 3 * kW, g0, kW);
+    TrackPoint nx;
+    uint8_t st;
+    DPGA_CHECK_EQ(tracker_track(&t, g0, kW, &held, &nx, &st, err, 1), kOk);
+    DPGA_CHECK_EQ(st, kTrackOk);
+  }
+  DPGA_CHECK_EQ(policy_track(&pol, frames, tp, ts), kOk);
+  DPGA_CHECK_EQ(ts[0], kTrackLostOcclusion);
+  DPGA_CHECK_EQ(tp[0].x, held.x);
+  DPGA_CHECK_EQ(tp[0].y, held.y);
+  DPGA_CHECK_EQ(pol.lost_count[0][0], 1);
+  DPGA_CHECK_EQ(pol.overridden[0][0], 1);
+  // Held, it is tracked on from the blocked frame, whose window at the held position still shows
+  // the block: the clean frames that follow keep failing the check, one lost frame each.
+  for (int32_t f = 3; f < 6; ++f) {
+    make_frame(f, 0, 1);
+    DPGA_CHECK_EQ(policy_track(&pol, frames, tp, ts), kOk);
+    DPGA_CHECK_EQ(ts[0], kTrackLostOcclusion);
+    DPGA_CHECK_EQ(tp[0].x, held.x);
+    DPGA_CHECK_EQ(pol.lost_count[0][0], f - 1);
+  }
+  h::print_u32(uint32_t(err[0]));
+  h::print(" = LK mean |J - I| (Q8) on the blocked frame\n");
+}
+
 void test_coord_variant() {
   const fmt::Dims d = test::tiny_dims(fmt::kVariantCoord);
   const uint32_t n = test::build_random_blob(d, 11, g_copy, kBlobCapacity);
@@ -280,6 +391,7 @@ int main(int argc, char** argv) {
   test_conversions();
   test_loader_statuses();
   test_policy();
+  test_track_loss_rule();
   test_coord_variant();
   return harness::finish_with_hash(argc, argv, "model", harness::output_hash(), kModelHash, "model_hash");
 }

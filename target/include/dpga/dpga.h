@@ -77,6 +77,7 @@ enum TrackStatus : uint8_t {
   kTrackLostOutOfImage = 1,  // window left the image (at level 0), or the input point was outside
   kTrackLostLowTexture = 2,  // minimum eigenvalue of the gradient matrix below threshold
   kTrackLostHighError = 3,   // mean |J - I| over the window above max_error_q8
+  kTrackLostOcclusion = 4,   // the policy's template check: NCC to the frame-0 patch too low
 };
 
 struct TrackerConfig {
@@ -129,6 +130,14 @@ Status tracker_set_reference(Tracker* tracker, const uint8_t* gray, int32_t stri
 Status tracker_track(Tracker* tracker, const uint8_t* gray, int32_t stride, const TrackPoint* prev,
                      TrackPoint* next, uint8_t* status, int32_t* error_q8, int32_t count);
 
+// Template check (docs/fixed-point.md 6.1): the side x side patch of `gray` centred on the pixel
+// nearest to `p` (border pixels repeated), row-major into `patch`, and the normalised
+// cross-correlation of two such patches in Q15 (0 if either is flat). side odd, 3..kTrackTemplateMax.
+constexpr int32_t kTrackTemplateMax = 15;
+Status tracker_patch_u8(const uint8_t* gray, int32_t width, int32_t height, int32_t stride, TrackPoint p,
+                        int32_t side, uint8_t* patch);
+int32_t tracker_patch_ncc_q15(const uint8_t* a, const uint8_t* b, int32_t side);
+
 
 // ---------------------------------------------------------------------------------------------
 // Model: a const view of a validated .dpga blob (docs/model-format.md) plus the caller's arena
@@ -168,10 +177,22 @@ struct KeypointOverride {
   TrackPoint px;
 };
 
+// What a lost track of an overridden dynamic keypoint does (docs/target.md, fixed-point.md 6.1).
+struct TrackLossRule {
+  int32_t release;        // 0: the override holds at its last position and is tracked on;
+                          // 1: the override ends in that frame (the prediction path from then on)
+  int32_t template_side;  // template check: patch side, odd, 3..kTrackTemplateMax
+  int32_t min_ncc_q15;    // template check: kTrackLostOcclusion if the NCC to the frame-0 patch is
+                          // below it, Q15 in 0..32768; 0 = no check
+};
+
 struct Policy {
   const Model* model;
   Tracker trackers[fmt::kMaxCameras];
   uint8_t* gray[fmt::kMaxCameras];
+  uint8_t* templates[fmt::kMaxCameras];  // [keypoints][kTrackTemplateMax^2] frame-0 patches
+  TrackLossRule loss_rule;               // set by policy_set_track_loss_rule
+  TrackLossRule episode_rule;            // the rule policy_reset took for this episode
   int32_t overridden[fmt::kMaxCameras][fmt::kMaxKeypoints];  // 1 while the override holds
   TrackPoint override_px[fmt::kMaxCameras][fmt::kMaxKeypoints];
   uint8_t track_status[fmt::kMaxCameras][fmt::kMaxKeypoints];  // of the latest tracked frame
@@ -181,20 +202,28 @@ struct Policy {
   uint32_t magic;
 };
 
-// Bytes of the caller buffer policy_init needs for the trackers and grey frames (one per camera,
-// tracker_default_config of the model's image size); 0 if the model is not initialised.
+// Bytes of the caller buffer policy_init needs for the trackers, grey frames and templates (one
+// per camera, tracker_default_config of the model's image size); 0 if the model is not initialised.
 size_t policy_tracker_buffer_size(const Model* model);
 
 // Binds a policy to an initialised model and lays the trackers out in `buffer` (any alignment).
-// Leaves the policy reset without overrides.
+// Leaves the policy reset without overrides, with the default track-loss rule.
 Status policy_init(Policy* policy, const Model* model, void* buffer, size_t size);
+
+// The default rule: hold the override, no template check ({0, 11, 0}).
+TrackLossRule policy_default_track_loss_rule();
+// Sets the rule the next policy_reset takes for its episode (the running episode keeps its own).
+// kErrInvalidArgument: release not 0/1, side even or outside 3..kTrackTemplateMax, min_ncc_q15
+// outside 0..32768.
+Status policy_set_track_loss_rule(Policy* policy, const TrackLossRule& rule);
 
 // Starts an episode: forgets the cached frames (the next encoded frame is duplicated over the
 // whole obs horizon) and sets the first-frame keypoint overrides (count may be 0; camera /
 // keypoint out of range -> kErrInvalidArgument). Dynamic overridden keypoints are tracked on every
 // frame passed to policy_track / policy_observe / policy_step from then on; static ones stay
-// where they were clicked. A lost track keeps the keypoint at its last tracked position (the
-// override holds), reports the TrackStatus and is tracked on from there on the next frame.
+// where they were clicked. A lost track reports the TrackStatus; by the default rule it keeps the
+// keypoint at its last tracked position (the override holds) and is tracked on from there on the
+// next frame; with TrackLossRule::release the override ends (the prediction path is used).
 // dp family: a `dp` model takes no overrides (count > 0 -> kErrInvalidArgument); for mop-box /
 // mop-point the overrides are the prompt keypoints, drawn as markers (draw_markers_u8) on a copy
 // of every frame the encoder sees, at their tracked positions.

@@ -136,6 +136,12 @@ TEST_F(EvalCli, BadInputIsOneErrorLine) {
   expect_one_error_line(run(base + "--correct oracle --click-noise 2 --track truth"), "without --click / --click-noise");
   expect_one_error_line(run(base + "--track-noise 2"), "--track-noise needs a correction");
   expect_one_error_line(run(base + "--sampler-noise philox"), "--sampler-noise must be host or target");
+  expect_one_error_line(run(base + "--correct oracle --track-loss drop"), "--track-loss must be hold or release");
+  expect_one_error_line(run(base + "--correct oracle --track-min-ncc 1.5"), "--track-min-ncc must be in [0, 1]");
+  expect_one_error_line(run(base + "--correct oracle --track-min-ncc 0.5 --track-template 4"),
+                        "--track-template must be odd, 3..15");
+  expect_one_error_line(run(base + "--correct oracle --track truth --track-loss release"),
+                        "--track truth has no lost tracks");
   expect_one_error_line(run("eval --paired " + dir_ + "/a.csv"), "expected A.csv:B.csv");
   expect_one_error_line(run("eval --paired " + dir_ + "/a.csv:" + dir_ + "/b.csv"), "cannot read");
 }
@@ -297,6 +303,7 @@ class HoldStillPolicy : public eval::EvalPolicy {
   std::vector<double> predict_keypoints(const eval::Frame&) override { return {}; }
   int lost_track_frames() const override { return 0; }
   void set_keypoint_noise(double, uint64_t) override {}
+  void set_track_loss(const eval::TrackLoss&) override {}
   int calls = 0;
 
  private:
@@ -626,4 +633,80 @@ TEST(SamplerNoise, TargetStreamPairsTheFloatModelWithItsBlob) {
   const double paired_rms = std::sqrt(paired_ss / n), host_rms = std::sqrt(host_ss / n);
   std::printf("RMS difference to the target's chunk: paired %.4f, host noise %.4f\n", paired_rms, host_rms);
   EXPECT_LT(3 * paired_rms, host_rms);  // the pairing removes at least 2/3 of the difference
+}
+
+// The track-loss rule in both evaluation paths: the float path mirrors the target library's
+// template check and release (docs/fixed-point.md 6.1), so on the same frames, from the same
+// clicks, the shipped float model and its .dpga track, lose and release the same keypoints at
+// the same frames and positions. Frames: 48 of a Ring rollout driven by the target's own chunks.
+TEST(TrackLoss, FloatPathMirrorsTheTargetsRule) {
+  const std::string root = std::getenv("DPGA_ROOT") ? std::getenv("DPGA_ROOT") : ".";
+  auto fl = eval::load_policy(root + "/models/m7_ring.ckpt");
+  auto tgt = eval::load_policy(root + "/models/m7_ring.dpga");
+  const eval::PolicyInfo& info = tgt->info();
+  sim::EnvOptions eo;
+  eo.width = info.width;
+  eo.height = info.height;
+  eo.cameras = info.cameras;
+  eval::RolloutSpec spec;
+  spec.task = "ring";
+  sim::Env env(spec.task, spec.condition, spec.world_idx, eval::env_seed(spec), eo);
+  std::vector<sim::Observation> frames{env.reset()};
+  auto frame_of = [](const sim::Observation& o) {
+    eval::Frame f;
+    for (const auto& img : o.rgb) f.rgb.push_back(img.data());
+    f.state.assign(o.state.data(), o.state.data() + o.state.size());
+    return f;
+  };
+  tgt->reset({});
+  for (int chunk = 0; chunk < 6; ++chunk) {
+    const eval::StepResult r = tgt->act(frame_of(frames.back()), 7 + chunk);
+    for (int i = 0; i < 8; ++i) {
+      sim::Action a;
+      for (int j = 0; j < sim::kStateDim; ++j) a[j] = r.actions[static_cast<size_t>(1 + i) * info.action_dim + j];
+      frames.push_back(env.step(a));
+    }
+  }
+  // Clicks: the model's own first-frame keypoints, both of them (keypoint 0 is dynamic).
+  const std::vector<double> pred = tgt->predict_keypoints(frame_of(frames[0]));
+  eval::Overrides ov;
+  ov.px = pred;
+  ov.mask.assign(info.keypoints, 1);
+  ov.dynamic = {1, 0};
+  for (const bool release : {true, false}) {
+    eval::TrackLoss rule;
+    rule.release = release;
+    rule.min_ncc = 0.95;
+    std::vector<std::vector<double>> px[2];
+    std::vector<std::vector<uint8_t>> on[2];
+    int lost[2];
+    for (int which = 0; which < 2; ++which) {
+      eval::EvalPolicy& p = which == 0 ? *fl : *tgt;
+      p.set_track_loss(rule);
+      p.reset(ov);
+      for (size_t t = 0; t < frames.size(); ++t) {
+        if (t % 4 != 0) {
+          p.track(frame_of(frames[t]));
+          continue;
+        }
+        const eval::StepResult r = p.act(frame_of(frames[t]), 1);
+        px[which].push_back(r.override_px);
+        on[which].push_back(r.override_on);
+      }
+      lost[which] = p.lost_track_frames();
+    }
+    EXPECT_EQ(on[0], on[1]) << "release " << release;
+    ASSERT_EQ(px[0].size(), px[1].size());
+    for (size_t t = 0; t < px[0].size(); ++t)
+      for (size_t i = 0; i < px[0][t].size(); ++i)
+        EXPECT_NEAR(px[0][t][i], px[1][t][i], 1e-9) << "call " << t << ", release " << release;
+    EXPECT_EQ(lost[0], lost[1]) << "release " << release;
+    // The check fires on this sequence (the ring is grasped and lifted), and the static keypoint
+    // is never tracked, lost or released.
+    EXPECT_GT(lost[1], 0) << "release " << release;
+    EXPECT_EQ(on[1].back()[0], release ? 0 : 1);
+    EXPECT_EQ(on[1].back()[1], 1);
+    if (release) EXPECT_EQ(lost[1], 1);
+    std::printf("release %d: %d lost keypoint-frames over %zu frames\n", release, lost[1], frames.size());
+  }
 }

@@ -196,6 +196,9 @@ int replay_mismatches(const QuantizedModel& m, const std::vector<uint8_t>& bytes
     const GoldenEpisode& ep = in.episodes[e];
     std::vector<dpga::KeypointOverride> ov;
     for (size_t i = 0; i + 3 < ep.clicks.size(); i += 4) ov.push_back({ep.clicks[i], ep.clicks[i + 1], {ep.clicks[i + 2], ep.clicks[i + 3]}});
+    TrackLossRule rule = policy_default_track_loss_rule();
+    if (!ep.track_loss_rule.empty()) rule = {ep.track_loss_rule[0], ep.track_loss_rule[1], ep.track_loss_rule[2]};
+    EXPECT_EQ(policy_set_track_loss_rule(&pol, rule), kOk);
     EXPECT_EQ(policy_reset(&pol, ov.data(), static_cast<int32_t>(ov.size())), kOk);
     for (size_t j = 0; j < ep.calls.size(); ++j) {
       const GoldenFrame& fr = in.frames.at(ep.frame_ids[j]);
@@ -243,12 +246,12 @@ TEST_P(DpFamilyBitExact, TargetEqualsTheIntegerReference) {
   QuantizedDp q(GetParam());
   const std::vector<uint8_t> bytes = serialize_blob(q.m);
   const fmt::Dims& d = q.m.dims;
-  // Without markers the mop variants would not exercise their drawing: the plan clicks 6 of 7 episodes.
+  // Without markers the mop variants would not exercise their drawing: the plan clicks 8 of 9 episodes.
   const GoldenInputs in = plan_golden_episodes(d, synthetic_golden_frames(d, 14, 4), 2026);
   const GoldenSet g = make_golden(q.m, bytes, in);
   int steps = 0;
   EXPECT_EQ(replay_mismatches(q.m, bytes, g, &steps), 0);
-  EXPECT_EQ(steps, 21);
+  EXPECT_EQ(steps, 27);
   // The markers change what the mop encoder sees: a clicked episode differs from a plain replay.
   if (fmt::draws_markers(d.variant)) {
     const IntReference ref(q.m);

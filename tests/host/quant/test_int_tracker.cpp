@@ -395,3 +395,79 @@ TEST(IntTracker, EqualsTheTargetOnRecordedEpisodes) {
 
 }  // namespace
 }  // namespace dpga::quant
+
+namespace dpga::quant {
+namespace {
+
+// The template check (docs/fixed-point.md 6.1): patches and Q15 NCCs of the reference equal the
+// target's on random images, points (inside, on and beyond the border, int32 extremes) and every
+// side, and the NCC means what it says on constructed patches.
+TEST(TemplateCheck, EqualsTheTargetAndMeansNcc) {
+  constexpr int kW = 37, kH = 23;
+  std::mt19937 rng(7);
+  std::vector<uint8_t> a(kW * kH), b(kW * kH);
+  int compared = 0, flats = 0, negatives = 0;
+  for (int trial = 0; trial < 200; ++trial) {
+    // Textured, low-contrast and flat images (a flat patch has NCC 0 by definition).
+    const int mode = trial % 4, spread = mode == 0 ? 256 : mode == 1 ? 3 : mode == 2 ? 64 : 1;
+    for (int i = 0; i < kW * kH; ++i) {
+      a[i] = static_cast<uint8_t>(mode == 3 ? 200 : 100 + int(rng() % spread) - spread / 2 + (spread == 256 ? 28 : 0));
+      b[i] = static_cast<uint8_t>(rng() % 256);
+    }
+    const int side = 3 + 2 * (trial % 7);
+    const int32_t extremes[] = {INT32_MIN, -(40 << 16), -(1 << 15), 0, (1 << 15) - 1, 1 << 15, INT32_MAX};
+    int32_t px = static_cast<int32_t>(rng() % ((kW + 10) << 16)) - (5 << 16);
+    int32_t py = static_cast<int32_t>(rng() % ((kH + 10) << 16)) - (5 << 16);
+    if (trial % 5 == 0) px = extremes[(trial / 5) % 7];
+    if (trial % 7 == 0) py = extremes[(trial / 7) % 7];
+    const std::vector<uint8_t> ra = template_patch_ref(a.data(), kW, kH, px, py, side);
+    const std::vector<uint8_t> rb = template_patch_ref(b.data(), kW, kH, py, px, side);
+    std::vector<uint8_t> ta(ra.size()), tb(rb.size());
+    ASSERT_EQ(tracker_patch_u8(a.data(), kW, kH, kW, TrackPoint{px, py}, side, ta.data()), kOk);
+    ASSERT_EQ(tracker_patch_u8(b.data(), kW, kH, kW, TrackPoint{py, px}, side, tb.data()), kOk);
+    ASSERT_EQ(ra, ta) << "patch, trial " << trial;
+    ASSERT_EQ(rb, tb) << "patch, trial " << trial;
+    const int32_t ref = patch_ncc_q15_ref(ra, rb), tgt = tracker_patch_ncc_q15(ta.data(), tb.data(), side);
+    ASSERT_EQ(ref, tgt) << "ncc, trial " << trial;
+    EXPECT_GE(ref, -32768);
+    EXPECT_LE(ref, 32768);
+    flats += ref == 0 && mode == 3;
+    negatives += ref < 0;
+    ++compared;
+  }
+  EXPECT_EQ(compared, 200);
+  EXPECT_EQ(flats, 50);   // every flat trial
+  EXPECT_GT(negatives, 20);  // random pairs scatter around 0
+  // Constructed: a patch with itself is 1, with its negative -1, with an affine copy 1; the
+  // floor square roots may only raise |NCC| (then clamped), never lower it.
+  std::vector<uint8_t> p(121), neg(121), aff(121);
+  for (int i = 0; i < 121; ++i) {
+    p[i] = static_cast<uint8_t>(rng() % 200);
+    neg[i] = static_cast<uint8_t>(255 - p[i]);
+    aff[i] = static_cast<uint8_t>(p[i] / 2 + 20);
+  }
+  EXPECT_EQ(patch_ncc_q15_ref(p, p), 32768);
+  EXPECT_EQ(patch_ncc_q15_ref(p, neg), -32768);
+  EXPECT_GE(patch_ncc_q15_ref(p, aff), 32700);  // p / 2 rounds down: nearly, not exactly, affine
+  EXPECT_EQ(tracker_patch_ncc_q15(p.data(), neg.data(), 11), -32768);
+  // Patch layout: row-major around the nearest pixel; (2.5, 1.5) px rounds to (3, 2).
+  std::vector<uint8_t> ramp(kW * kH);
+  for (int i = 0; i < kW * kH; ++i) ramp[i] = static_cast<uint8_t>(i % 251);
+  const std::vector<uint8_t> q = template_patch_ref(ramp.data(), kW, kH, (5 << 16) / 2, (3 << 16) / 2, 3);
+  const std::vector<uint8_t> want = {ramp[1 * kW + 2], ramp[1 * kW + 3], ramp[1 * kW + 4],
+                                     ramp[2 * kW + 2], ramp[2 * kW + 3], ramp[2 * kW + 4],
+                                     ramp[3 * kW + 2], ramp[3 * kW + 3], ramp[3 * kW + 4]};
+  EXPECT_EQ(q, want);
+  // Bad arguments.
+  EXPECT_THROW(template_patch_ref(ramp.data(), kW, kH, 0, 0, 4), Error);
+  EXPECT_THROW(template_patch_ref(ramp.data(), kW, kH, 0, 0, 17), Error);
+  EXPECT_THROW(patch_ncc_q15_ref(p, std::vector<uint8_t>(9)), Error);
+  std::vector<uint8_t> out(9);
+  EXPECT_EQ(tracker_patch_u8(ramp.data(), kW, kH, kW, TrackPoint{0, 0}, 2, out.data()), kErrInvalidArgument);
+  EXPECT_EQ(tracker_patch_u8(ramp.data(), kW, kH, kW - 1, TrackPoint{0, 0}, 3, out.data()), kErrInvalidArgument);
+  EXPECT_EQ(tracker_patch_u8(nullptr, kW, kH, kW, TrackPoint{0, 0}, 3, out.data()), kErrNullPointer);
+  EXPECT_EQ(tracker_patch_ncc_q15(p.data(), p.data(), 16), 0);
+}
+
+}  // namespace
+}  // namespace dpga::quant
