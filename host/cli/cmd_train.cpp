@@ -21,7 +21,7 @@ struct TrainArgs {
   std::string config, variant = "default", data, out, routing_per;
   int64_t steps = 0;
   uint64_t seed = 0;
-  int threads = 0, checkpoint_every = 0, val_every = 10, val_episodes = 0, val_interval = 0;
+  int threads = 0, checkpoint_every = 0, val_every = 10, val_episodes = 0, val_interval = 0, keep_every = 0;
   bool resume = false, json = false, quiet = false;
   int64_t kill_after = 0;
   double keypoint_noise = 0;
@@ -105,6 +105,8 @@ void run_train() {
   opt.threads = cfg.train.threads;
   opt.steps = cfg.train.steps;
   opt.checkpoint_every = cfg.train.checkpoint_every;
+  require(args.keep_every >= 0, "--keep-every must be >= 0");
+  opt.keep_every = args.keep_every;
   opt.val_every = args.val_interval;
   opt.progress = !args.quiet;
   opt.kill_after = args.kill_after;
@@ -171,6 +173,8 @@ Command train_command("train", "train a policy variant on an annotated dataset (
                                      "tracking-noise study; default: config loss.keypoint_noise_px, 0)");
   app.add_flag("--resume", args.resume, "continue from RUNDIR/last.ckpt (same config, variant, data, seed)");
   app.add_flag("--quiet", args.quiet, "no progress bar");
+  app.add_option("--keep-every", args.keep_every,
+                 "also keep RUNDIR/stepN.ckpt at every multiple N of this (0 = none, default): intermediate models");
   app.add_option("--kill-after", args.kill_after, "testing aid: SIGKILL this process right after step N")->group("");
   add_json_flag(app, args.json);
   app.callback(run_train);

@@ -311,6 +311,7 @@ Trainer::Trainer(Model& model, const TrainingData& train, const TrainingData* va
       schedule_(options.seed, train.num_samples(), model.config().train.batch_size) {
   require(opt_.steps > 0, "trainer: the number of steps must be positive");
   require(opt_.checkpoint_every > 0, "trainer: checkpoint_every must be positive");
+  require(opt_.keep_every >= 0, "trainer: keep_every must be >= 0");
   require(opt_.threads > 0, "trainer: threads must be positive");
   omp_set_num_threads(opt_.threads);
   params_.check_unique_names();
@@ -515,6 +516,8 @@ void Trainer::run() {
     history_.push_back(r);
     append_log(r);
     if (step_ % opt_.checkpoint_every == 0 && step_ < opt_.steps) write_outputs(false);
+    if (opt_.keep_every > 0 && step_ % opt_.keep_every == 0 && !opt_.run_dir.empty())
+      save(opt_.run_dir + "/step" + std::to_string(step_) + ".ckpt");
     if (opt_.kill_after > 0 && step_ == opt_.kill_after) std::raise(SIGKILL);
     if (opt_.stop_at > 0 && step_ == opt_.stop_at) return;
     char msg[160];

@@ -96,6 +96,8 @@ struct TrainerOptions {
   int threads = 2;
   int64_t steps = 0;            // total optimisation steps (cfg.train.steps after overrides)
   int checkpoint_every = 500;
+  int keep_every = 0;           // also keep RUN/stepN.ckpt at every multiple N of it (0 = none):
+                                // a schedule's intermediate models, for evaluation
   int val_every = 0;            // steps between validations (0 = at checkpoints only)
   int val_batches = 4;          // validation windows = val_batches * batch size (at most all)
   bool progress = true;         // progress bar on stderr

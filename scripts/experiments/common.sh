@@ -62,13 +62,16 @@ train() {
   train_named "$1" "$2" "$3" "$2_s$3"
 }
 # train_named TASK VARIANT SEED NAME [extra train args...] -> $RUNS/TASK/NAME/final.ckpt: train's
-#   recipe with extra arguments (a study's; the stamp records them)
+#   recipe with extra arguments (a study's; the stamp records them). KEEP_EVERY=N also keeps the
+#   models at every N steps (`--keep-every`; like the thread count not part of the stamp: it does
+#   not change the training)
 train_named() {
   local t=$1 v=$2 s=$3 d="$RUNS/$1/$4"; shift 4
   same_run "$d" "train --config $CONFIG --variant $v --data $RUNS/data/$t.h5 --steps $STEPS --seed $s${*:+ $*}"
   [ -f "$d/final.ckpt" ] || "$DPGA" train --config "$CONFIG" --variant "$v" --data "$RUNS/data/$t.h5" --out "$d" \
                               --steps "$STEPS" --seed "$s" --threads "${TRAIN_THREADS:-1}" --checkpoint-every 500 \
-                              --val-interval 0 $([ -f "$d/last.ckpt" ] && echo --resume) "$@"
+                              --val-interval 0 $([ -f "$d/last.ckpt" ] && echo --resume) \
+                              ${KEEP_EVERY:+--keep-every "$KEEP_EVERY"} "$@"
 }
 # blob TASK VARIANT SEED -> the .dpga path: the int16 U-Net for dp (its int8 U-Net misses the 0.03
 # action goal, docs/quantization.md section 3), int8 otherwise

@@ -155,6 +155,27 @@ void TrainCli::expect_recorded_and_kept_on_resume(const std::string& name, const
 }
 
 // `--routing-per keypoint` (other routing draws); resuming it as the other mode is another config.
+// --keep-every: intermediate checkpoints at its multiples, each the run's state at that step
+// (the same tensors a run killed there leaves in last.ckpt), kept through a resume.
+TEST_F(TrainCli, KeepEveryKeepsTheIntermediateCheckpoints) {
+  ASSERT_EQ(run(train("keep", "--keep-every 4 --kill-after 6")).killed(), true);
+  EXPECT_TRUE(fs::exists(dir_ + "/keep/step4.ckpt"));
+  EXPECT_FALSE(fs::exists(dir_ + "/keep/step8.ckpt"));
+  Result r = run(train("keep", "--keep-every 4 --resume"));
+  ASSERT_EQ(r.exit_code(), 0) << r.err;
+  for (int s : {4, 8}) {
+    const auto c = policy::load_checkpoint(dir_ + "/keep/step" + std::to_string(s) + ".ckpt");
+    EXPECT_EQ(c.meta.at("step"), s);
+  }
+  EXPECT_FALSE(fs::exists(dir_ + "/keep/step10.ckpt"));
+  ASSERT_TRUE(run(train("kill4", "--kill-after 4")).killed());  // last.ckpt is written at step 4
+  const auto kept = policy::load_checkpoint(dir_ + "/keep/step4.ckpt");
+  const auto stopped = policy::load_checkpoint(dir_ + "/kill4/last.ckpt");
+  ASSERT_EQ(kept.tensors.size(), stopped.tensors.size());
+  for (size_t i = 0; i < kept.tensors.size(); ++i) EXPECT_EQ(kept.tensors[i].data, stopped.tensors[i].data) << kept.tensors[i].name;
+  expect_one_line_error(run(train("keep_bad", "--keep-every -1")), "--keep-every must be >= 0");
+}
+
 TEST_F(TrainCli, RoutingPerKeypointIsRecordedAndKeptOnResume) {
   expect_recorded_and_kept_on_resume("route", "--routing-per keypoint", "routing_per", "keypoint");
   Result o = run("train --config " + dir_ + "/tiny.json --data " + dir_ + "/tiny.h5 --out " + dir_ +
