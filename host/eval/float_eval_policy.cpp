@@ -90,7 +90,7 @@ class FloatEvalPolicy : public EvalPolicy {
     any_ = false;
     for (uint8_t m : ovr_.mask) any_ = any_ || m;
     episode_rule_ = rule_;
-    templates_.assign(static_cast<size_t>(C) * K, {});
+    templates_.assign(static_cast<size_t>(C) * K * kTrackTemplateMax * kTrackTemplateMax, 0);
     frames_ = 0;
     lost_ = 0;
     noise_px_ = 0;
@@ -127,7 +127,9 @@ class FloatEvalPolicy : public EvalPolicy {
       if (frames_ == 0) {
         tracker_set_reference(&trackers_[c], gray_[c].data(), W);
         for (int k = 0; k < K && episode_rule_.min_ncc_q15 > 0; ++k)
-          if (ovr_.mask[c * K + k] && dynamic_[k]) take_patch(c, ovr_.pixels[2 * (c * K + k)], ovr_.pixels[2 * (c * K + k) + 1], templates_[c * K + k]);
+          if (ovr_.mask[c * K + k] && dynamic_[k])
+            take_patch(c, {to_q16(ovr_.pixels[2 * (c * K + k)]), to_q16(ovr_.pixels[2 * (c * K + k) + 1])},
+                       template_of(c * K + k));
         continue;
       }
       std::vector<TrackPoint> pts(K), next(K);
@@ -140,9 +142,9 @@ class FloatEvalPolicy : public EvalPolicy {
         const int i = c * K + k;
         if (!ovr_.mask[i] || !dynamic_[k]) continue;
         if (st[k] == kTrackOk && episode_rule_.min_ncc_q15 > 0) {  // the target's template check
-          std::vector<uint8_t> now;
+          uint8_t now[kTrackTemplateMax * kTrackTemplateMax];
           take_patch(c, next[k], now);
-          if (tracker_patch_ncc_q15(templates_[i].data(), now.data(), episode_rule_.template_side) <
+          if (tracker_patch_ncc_q15(template_of(i), now, episode_rule_.template_side) <
               episode_rule_.min_ncc_q15)
             st[k] = kTrackLostOcclusion;
         }
@@ -188,16 +190,14 @@ class FloatEvalPolicy : public EvalPolicy {
   }
 
  private:
-  // The template-check patch of camera c's grey frame around a point (pixels or Q16).
-  void take_patch(int c, TrackPoint p, std::vector<uint8_t>& out) const {
-    out.resize(static_cast<size_t>(episode_rule_.template_side) * episode_rule_.template_side);
+  // The template-check patch of camera c's grey frame around p (Q16) into `out` (side^2 bytes).
+  void take_patch(int c, TrackPoint p, uint8_t* out) const {
     require(tracker_patch_u8(gray_[c].data(), info_.width, info_.height, info_.width, p, episode_rule_.template_side,
-                             out.data()) == kOk,
+                             out) == kOk,
             "tracker_patch_u8 failed");
   }
-  void take_patch(int c, double u, double v, std::vector<uint8_t>& out) const {
-    take_patch(c, TrackPoint{to_q16(u), to_q16(v)}, out);
-  }
+  // Keypoint i's frame-0 patch, laid out as the target's (kTrackTemplateMax^2 bytes per keypoint).
+  uint8_t* template_of(int i) { return templates_.data() + static_cast<size_t>(i) * kTrackTemplateMax * kTrackTemplateMax; }
   // The overrides the model sees: the tracked positions, plus the study noise if set.
   const policy::KeypointOverridePx& fed() {
     fed_ = ovr_;
@@ -244,7 +244,7 @@ class FloatEvalPolicy : public EvalPolicy {
   std::vector<Tracker> trackers_;
   std::vector<std::vector<uint8_t>> tracker_mem_, gray_;
   TrackLossRule rule_ = policy_default_track_loss_rule(), episode_rule_ = rule_;
-  std::vector<std::vector<uint8_t>> templates_;  // [C*K] frame-0 patches of the template check
+  std::vector<uint8_t> templates_;  // [C*K][kTrackTemplateMax^2] frame-0 patches of the template check
 };
 
 }  // namespace
