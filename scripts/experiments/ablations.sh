@@ -6,7 +6,8 @@
 # per condition per seed; each seed's model is evaluated on its own, and the default rows are
 # table1.sh's own evaluations (the same folders) when DPGA_RUNS is the same.
 # TRAIN_ONLY="VARIANT:SEED ..." trains just those runs and stops (two side by side);
-# EVAL_ONLY=1 skips the runs not trained yet: a table of the seeds so far.
+# EVAL_ONLY=1 skips the runs not trained here: a table of the seeds so far (a model trained on an
+# earlier machine counts with its kept evaluations, common.sh STORE).
 source "$(dirname "$0")/common.sh"
 build
 t=ring
@@ -23,12 +24,11 @@ for v in ${VARIANTS:-default no-routing no-attn-sup mop-box mop-point}; do
   corrections="none oracle"
   case $v in mop-*) corrections=oracle ;; esac  # a marker baseline is its prompt (label MOP)
   for s in $SEEDS; do
-    if [ -n "${EVAL_ONLY:-}" ] && [ ! -f "$RUNS/$t/${v}_s$s/final.ckpt" ]; then continue; fi
-    train $t "$v" "$s"
+    if [ -z "${EVAL_ONLY:-}" ] || [ -f "$RUNS/$t/${v}_s$s/final.ckpt" ]; then train $t "$v" "$s"; fi
     for c in $corrections; do
       sel=(); if [ "$c" = oracle ]; then sel=(--override "$(correct_keypoints $t)"); fi  # as table1.sh
       evaluate_one "$t/${v}_float_${c}_s$s" $t ckpt "$v" "$s" "$c" "${sel[@]}"
-      csvs+=("$RUNS/eval/$t/${v}_float_${c}_s$s/rollouts.csv")
+      add_csv "$t/${v}_float_${c}_s$s"
     done
   done
 done

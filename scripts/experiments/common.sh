@@ -13,6 +13,10 @@ STEPS="${STEPS:-6000}"
 ROLLOUTS="${ROLLOUTS:-10}"
 THREADS="${THREADS:-2}"
 CONFIG="${CONFIG:-models/configs/m7.json}"
+# Every evaluation under $RUNS/eval is also kept in the repository, STORE/NAME.csv with its stamp
+# in NAME.args (NAME: its folder under $RUNS/eval), because runs/ does not outlive the machine:
+# a table that grows seed by seed over several sessions pools these copies (`evaluate_model`).
+STORE="${DPGA_STORE:-docs/results/evals}"
 
 build() {
   [ -x "$DPGA" ] || { cmake -S . -B "$BUILD" -G Ninja -DCMAKE_BUILD_TYPE=Release -DDPGA_BUILD_TESTS=OFF >/dev/null &&
@@ -107,11 +111,48 @@ evaluate() {
 }
 # evaluate_model OUTDIR MODEL TASK CORRECT [extra eval args...] -> OUTDIR/rollouts.csv
 #   (ROLLOUTS per condition, eval seed 0, THREADS)
+#   A model that is not on this machine (trained on an earlier one: EVAL_ONLY) is not evaluated;
+#   its kept copy (STORE) is restored into OUTDIR instead when one was made with these arguments,
+#   else OUTDIR gets no CSV (`add_csv` then leaves it out of the table).
 evaluate_model() {
   local out=$1 model=$2 t=$3 corr=$4; shift 4
-  same_run "$out" "eval --policy $(model_ids "$model")--task $t --rollouts $ROLLOUTS --seed 0 --correct $corr $*"
+  local args="--task $t --rollouts $ROLLOUTS --seed 0 --correct $corr $*"  # the stamp as before the store
+  if [ ! -f "$model" ]; then restore_result "$out" "eval --policy $model $args"; return 0; fi
+  same_run "$out" "eval --policy $(model_ids "$model")$args"
   [ -f "$out/rollouts.csv" ] || "$DPGA" eval --policy "$model" --task "$t" --rollouts "$ROLLOUTS" --seed 0 \
                                   --threads "$THREADS" --correct "$corr" --out "$out" --quiet "$@"
+  keep_result "$out"
+}
+# keep_result OUTDIR: copies OUTDIR's CSV and stamp to STORE (written to a temporary file and
+#   renamed: an interrupted copy leaves the kept one whole). Nothing for a folder outside $RUNS/eval.
+keep_result() {
+  local name=${1#"$RUNS/eval/"} f
+  [ "$name" != "$1" ] || return 0
+  f="$STORE/$name"
+  mkdir -p "$(dirname "$f")"
+  cp "$1/rollouts.csv" "$f.csv.tmp" && mv "$f.csv.tmp" "$f.csv"
+  cp "$1/run.args" "$f.args.tmp" && mv "$f.args.tmp" "$f.args"
+}
+# restore_result OUTDIR STAMP: OUTDIR's kept copy, if its stamp is STAMP but for the model
+#   checksums (the model itself is gone, so they cannot be compared); else a line saying why not.
+restore_result() {
+  local name=${1#"$RUNS/eval/"} f
+  f="$STORE/$name"
+  if [ "$name" = "$1" ] || [ ! -f "$f.csv" ] || [ ! -f "$f.args" ]; then
+    echo "skipped: $1 (its model is not here and no evaluation of it is kept)"; return 0
+  fi
+  if [ "$(sed -E 's/ \([^()]*\)//g' "$f.args")" != "$2" ]; then
+    echo "skipped: $1 (its kept evaluation was made with other arguments: $(cat "$f.args"))"; return 0
+  fi
+  mkdir -p "$1"
+  cp "$f.csv" "$1/rollouts.csv" && cp "$f.args" "$1/run.args"
+}
+# add_csv NAME: appends evaluation NAME's CSV to the caller's `csvs`: the one in $RUNS/eval, else
+#   its kept copy in STORE (a row another script made on an earlier machine), else none (neither
+#   made here nor kept: the table leaves it out)
+add_csv() {
+  if [ -f "$RUNS/eval/$1/rollouts.csv" ]; then csvs+=("$RUNS/eval/$1/rollouts.csv")
+  elif [ -f "$STORE/$1.csv" ]; then csvs+=("$STORE/$1.csv"); fi
 }
 # evaluate_one NAME TASK KIND(ckpt|dpga) VARIANT SEED CORRECT [extra eval args...]
 #   -> $RUNS/eval/NAME/rollouts.csv: one training seed's model (a table grows seed by seed;

@@ -17,17 +17,20 @@ if [ -n "${TRAIN_ONLY:-}" ]; then train ring default 0; exit 0; fi
 csvs=()
 for c in none oracle; do
   t1="$TABLE1_RUNS/eval/ring/default_float_${c}_s0/rollouts.csv"  # Table I: 6000-step schedule
-  [ -f "$t1" ] && csvs+=("$t1")
+  [ -f "$t1" ] || t1="$STORE/ring/default_float_${c}_s0.csv"        # or its kept copy
+  if [ -f "$t1" ]; then csvs+=("$t1"); fi
 done
-models=$(ls "$d"/step*.ckpt 2>/dev/null | sed 's/.*step\([0-9]*\)\.ckpt/\1/' | sort -n)
-[ -f "$d/final.ckpt" ] && models="$models final"
+# the kept models here, and those evaluated on an earlier machine (their kept evaluations)
+models=$( (ls "$d"/step*.ckpt "$STORE"/ring_long/default_step*_none.csv 2>/dev/null || true) |
+         sed -n 's/.*step\([0-9]*\)\(\.ckpt\|_none\.csv\)$/\1/p' | sort -n -u)
+if [ -f "$d/final.ckpt" ] || [ -f "$STORE/ring_long/default_stepfinal_none.csv" ]; then models="$models final"; fi
 for m in $models; do
   if [ "$m" = final ]; then f="$d/final.ckpt" tag="$STEPS of $STEPS"; else f="$d/step$m.ckpt" tag="$m of $STEPS"; fi
   for c in none oracle; do
     sel=(); if [ "$c" = oracle ]; then sel=(--override all); fi
     out="$RUNS/eval/ring_long/default_step${m}_${c}"
     evaluate_model "$out" "$f" ring "$c" "${sel[@]}" --label "DP-GA $tag"
-    csvs+=("$out/rollouts.csv")
+    add_csv "ring_long/default_step${m}_${c}"
   done
 done
 if [ ${#csvs[@]} -eq 0 ]; then echo "ring_long_schedule: nothing to report yet"; exit 0; fi

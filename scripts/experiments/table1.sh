@@ -5,7 +5,8 @@
 # TASKS="ring cable particle", VARIANTS="default coord dp" by default; the datasets' recipes are in
 # common.sh `dataset`. Each seed's model is evaluated on its own (eval/TASK/ROW_sSEED), and the
 # report pools exactly the rows of this call's TASKS x VARIANTS x SEEDS; EVAL_ONLY=1 skips the
-# runs not trained yet (no final.ckpt) instead of training them: a table of the seeds so far.
+# runs not trained here (no final.ckpt) instead of training them: a table of the seeds so far,
+# where a model trained on an earlier machine counts with its kept evaluations (common.sh STORE).
 # TRAIN_ONLY="TASK:VARIANT:SEED ..." trains just those runs and stops (two trainings side by side).
 # Every step skips what exists, so the script resumes after an interruption.
 source "$(dirname "$0")/common.sh"
@@ -25,14 +26,16 @@ for t in ${TASKS:-ring cable particle}; do
     corrections="none oracle"
     if [ "$v" = dp ]; then corrections=none; fi
     for s in $SEEDS; do
-      if [ -n "${EVAL_ONLY:-}" ] && [ ! -f "$RUNS/$t/${v}_s$s/final.ckpt" ]; then continue; fi
-      train "$t" "$v" "$s"
-      quantize "$t" "$v" "$s"
+      if [ -z "${EVAL_ONLY:-}" ] || [ -f "$RUNS/$t/${v}_s$s/final.ckpt" ]; then
+        train "$t" "$v" "$s"
+        quantize "$t" "$v" "$s"
+      fi
       for c in $corrections; do
         sel=(); if [ "$c" = oracle ]; then sel=(--override "$(correct_keypoints "$t")"); fi
         evaluate_one "$t/${v}_float_${c}_s$s" "$t" ckpt "$v" "$s" "$c" "${sel[@]}"
         evaluate_one "$t/${v}_target_${c}_s$s" "$t" dpga "$v" "$s" "$c" "${sel[@]}"
-        csvs+=("$RUNS/eval/$t/${v}_float_${c}_s$s/rollouts.csv" "$RUNS/eval/$t/${v}_target_${c}_s$s/rollouts.csv")
+        add_csv "$t/${v}_float_${c}_s$s"
+        add_csv "$t/${v}_target_${c}_s$s"
       done
     done
   done

@@ -8,22 +8,22 @@
 #   release  the template check at NCC 0.5 (the labels' --min-ncc) ends a lost override, so the
 #            model falls back to its own prediction, as training does with a lost label.
 # Float checkpoints and their .dpga, DP-GA default, the seeds of SEEDS that are trained, ROLLOUTS
-# (10) per condition per seed, evaluation seed 0. Needs the Table I models (table1.sh).
+# (10) per condition per seed, evaluation seed 0. Needs the Table I models (table1.sh), or their
+# kept evaluations (common.sh STORE) for the seeds trained on an earlier machine.
 source "$(dirname "$0")/common.sh"
 build
 MIN_NCC="${MIN_NCC:-0.5}"
 for t in ${TASKS:-cable particle}; do
   csvs=()
   for s in $SEEDS; do
-    [ -f "$RUNS/$t/default_s$s/final.ckpt" ] || continue
-    quantize "$t" default "$s"
+    if [ -f "$RUNS/$t/default_s$s/final.ckpt" ]; then quantize "$t" default "$s"; fi
     for k in float target; do
       kind=ckpt; [ $k = target ] && kind=dpga
       evaluate_one "$t/default_${k}_oracle-all-hold_s$s" "$t" $kind default "$s" oracle --override all
       evaluate_one "$t/default_${k}_oracle-all-release_s$s" "$t" $kind default "$s" oracle --override all \
                    --track-loss release --track-min-ncc "$MIN_NCC"
       for r in none oracle oracle-all-hold oracle-all-release; do
-        csvs+=("$RUNS/eval/$t/default_${k}_${r}_s$s/rollouts.csv")
+        add_csv "$t/default_${k}_${r}_s$s"
       done
     done
   done

@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # scripts/experiments/common.sh: `same_run` refuses to reuse an output made with other arguments,
-# adopts a folder without a stamp, `model_ids` follows a model's content, `correct_keypoints` picks the corrected rows' keypoints, and `train_named` stamps and passes a study's extra arguments.
+# adopts a folder without a stamp, `model_ids` follows a model's content, `correct_keypoints` picks the corrected rows' keypoints, and `train_named` stamps and passes a study's extra arguments;
+# an evaluation is kept in STORE, restored from there when its model is gone (only if made with the
+# same arguments), and `add_csv` takes the run's CSV, else the kept one, else none.
 source "$(dirname "$0")/../../scripts/experiments/common.sh"
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
@@ -26,4 +28,27 @@ train ring default 1
 train_named ring default 1 default_kpn2_s1 --keypoint-noise 2
 [ "$(cat "$RUNS/ring/default_kpn2_s1/run.args")" = "$base --keypoint-noise 2" ] || fail "extra arguments not stamped"
 grep -q -- "--out $RUNS/ring/default_kpn2_s1 .*--keypoint-noise 2\$" "$tmp/args" || fail "extra arguments not passed: $(cat "$tmp/args")"
+# the store: a stand-in `dpga eval` writes its arguments as the CSV
+STORE="$tmp/store"
+printf '#!/bin/sh\nwhile [ "$1" != --out ]; do shift; done\nmkdir -p "$2" && echo "made $RANDOM" > "$2/rollouts.csv"\n' > "$tmp/fake" &&
+  chmod +x "$tmp/fake"
+mkdir -p "$RUNS/ring/default_s0" && printf 'w' > "$RUNS/ring/default_s0/final.ckpt"
+evaluate_one ring/default_float_oracle_s0 ring ckpt default 0 oracle --override all
+made=$(cat "$RUNS/eval/ring/default_float_oracle_s0/rollouts.csv")
+[ "$(cat "$STORE/ring/default_float_oracle_s0.csv")" = "$made" ] || fail "the evaluation is not kept"
+cmp -s "$STORE/ring/default_float_oracle_s0.args" "$RUNS/eval/ring/default_float_oracle_s0/run.args" || fail "its stamp is not kept"
+# a fresh machine: no runs, the model gone
+rm -rf "$RUNS"
+evaluate_one ring/default_float_oracle_s0 ring ckpt default 0 oracle --override all > "$tmp/out"
+[ "$(cat "$RUNS/eval/ring/default_float_oracle_s0/rollouts.csv")" = "$made" ] || fail "the kept evaluation is not restored"
+ROLLOUTS=3 evaluate_one ring/default_float_oracle_s0 ring ckpt default 0 oracle --override all > "$tmp/out"
+grep -q "^skipped: .*made with other arguments" "$tmp/out" || fail "a kept evaluation with other arguments is taken: $(cat "$tmp/out")"
+evaluate_one ring/default_float_none_s0 ring ckpt default 0 none > "$tmp/out"
+grep -q "^skipped: .*no evaluation of it is kept" "$tmp/out" && [ ! -e "$RUNS/eval/ring/default_float_none_s0/rollouts.csv" ] ||
+  fail "an evaluation neither here nor kept: $(cat "$tmp/out")"
+csvs=()
+add_csv ring/default_float_oracle_s0; add_csv ring/default_float_none_s0
+rm -rf "$RUNS/eval"; add_csv ring/default_float_oracle_s0
+[ "${csvs[*]}" = "$RUNS/eval/ring/default_float_oracle_s0/rollouts.csv $STORE/ring/default_float_oracle_s0.csv" ] ||
+  fail "add_csv: ${csvs[*]}"
 echo "ok"
