@@ -5,7 +5,7 @@
 # (common.sh `dataset` / `train`: same data, 6000 steps, SEEDS). Float checkpoints, 10 rollouts
 # per condition per seed; each seed's model is evaluated on its own, and the default rows are
 # table1.sh's own evaluations (the same folders) when DPGA_RUNS is the same.
-# TRAIN_ONLY="VARIANT:SEED ..." trains just those runs and stops (two side by side);
+# TRAIN_ONLY="VARIANT:SEED ..." trains just those runs and stops (TRAIN_JOBS, 2, side by side);
 # EVAL_ONLY=1 skips the runs not trained here: a table of the seeds so far (a model trained on an
 # earlier machine counts with its kept evaluations, common.sh STORE).
 source "$(dirname "$0")/common.sh"
@@ -13,10 +13,7 @@ build
 t=ring
 dataset $t
 if [ -n "${TRAIN_ONLY:-}" ]; then
-  for r in $TRAIN_ONLY; do
-    IFS=: read -r v s <<< "$r"
-    train $t "$v" "$s"
-  done
+  train_runs "$(for r in $TRAIN_ONLY; do printf 'ring:%s ' "$r"; done)"
   exit 0
 fi
 csvs=()

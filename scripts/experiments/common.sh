@@ -65,6 +65,25 @@ correct_keypoints() {
 train() {
   train_named "$1" "$2" "$3" "$2_s$3"
 }
+# train_runs "TASK:VARIANT:SEED ..." -> train each (their datasets first), TRAIN_JOBS (2) side by
+#   side, each with its output in $RUNS/TASK/VARIANT_sSEED/train.log (TRAIN_JOBS=1: one after
+#   the other, on the terminal). On 2 cores, 3 side by side give 2.6 steps/s in all (session 11),
+#   2 give 2.5. Waits for every training; fails if one failed.
+train_runs() {
+  local r t v s rc=0
+  for r in $1; do IFS=: read -r t v s <<< "$r"; dataset "$t"; done
+  for r in $1; do
+    IFS=: read -r t v s <<< "$r"
+    if [ "${TRAIN_JOBS:-2}" -le 1 ]; then train "$t" "$v" "$s"; continue; fi
+    while [ "$(jobs -rp | wc -l)" -ge "${TRAIN_JOBS:-2}" ]; do wait -n || rc=$?; done
+    mkdir -p "$RUNS/$t/${v}_s$s"
+    echo "training $t $v seed $s (log: $RUNS/$t/${v}_s$s/train.log)"
+    train "$t" "$v" "$s" > "$RUNS/$t/${v}_s$s/train.log" 2>&1 &
+  done
+  while [ "$(jobs -rp | wc -l)" -gt 0 ]; do wait -n || rc=$?; done
+  if [ "$rc" -ne 0 ]; then echo "error: a training failed (status $rc); see its train.log" >&2; fi
+  return "$rc"
+}
 # train_named TASK VARIANT SEED NAME [extra train args...] -> $RUNS/TASK/NAME/final.ckpt: train's
 #   recipe with extra arguments (a study's; the stamp records them). KEEP_EVERY=N also keeps the
 #   models at every N steps (`--keep-every`; like the thread count not part of the stamp: it does

@@ -7,16 +7,13 @@
 # report pools exactly the rows of this call's TASKS x VARIANTS x SEEDS; EVAL_ONLY=1 skips the
 # runs not trained here (no final.ckpt) instead of training them: a table of the seeds so far,
 # where a model trained on an earlier machine counts with its kept evaluations (common.sh STORE).
-# TRAIN_ONLY="TASK:VARIANT:SEED ..." trains just those runs and stops (two trainings side by side).
+# TRAIN_ONLY="TASK:VARIANT:SEED ..." trains just those runs and stops (TRAIN_JOBS, 2, side by
+# side: common.sh `train_runs`).
 # Every step skips what exists, so the script resumes after an interruption.
 source "$(dirname "$0")/common.sh"
 build
 if [ -n "${TRAIN_ONLY:-}" ]; then
-  for r in $TRAIN_ONLY; do
-    IFS=: read -r t v s <<< "$r"
-    dataset "$t"
-    train "$t" "$v" "$s"
-  done
+  train_runs "$TRAIN_ONLY"
   exit 0
 fi
 for t in ${TASKS:-ring cable particle}; do

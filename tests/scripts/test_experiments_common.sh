@@ -2,7 +2,8 @@
 # scripts/experiments/common.sh: `same_run` refuses to reuse an output made with other arguments,
 # adopts a folder without a stamp, `model_ids` follows a model's content, `correct_keypoints` picks the corrected rows' keypoints, and `train_named` stamps and passes a study's extra arguments;
 # an evaluation is kept in STORE, restored from there when its model is gone (only if made with the
-# same arguments), and `add_csv` takes the run's CSV, else the kept one, else none.
+# same arguments), and `add_csv` takes the run's CSV, else the kept one, else none; `train_runs`
+# trains TRAIN_JOBS side by side and fails when one training fails.
 source "$(dirname "$0")/../../scripts/experiments/common.sh"
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
@@ -51,4 +52,21 @@ add_csv ring/default_float_oracle_s0; add_csv ring/default_float_none_s0
 rm -rf "$RUNS/eval"; add_csv ring/default_float_oracle_s0
 [ "${csvs[*]}" = "$RUNS/eval/ring/default_float_oracle_s0/rollouts.csv $STORE/ring/default_float_oracle_s0.csv" ] ||
   fail "add_csv: ${csvs[*]}"
+# train_runs: a stand-in training waits (up to 20 s) until another one runs beside it; seed 9 fails
+mkdir -p "$RUNS/data" "$tmp/running" && touch "$RUNS/data/ring.h5"
+cat > "$tmp/fake" <<EOF
+#!/bin/bash
+while [ "\$1" != --out ]; do shift; done; out=\$2; seed=\${out##*_s}
+[ "\$seed" = 9 ] && exit 3
+touch "$tmp/running/\$seed"; ls "$tmp/running" | wc -l >> "$tmp/counts"
+for i in \$(seq 200); do [ "\$(ls "$tmp/running" | wc -l)" -ge 2 ] && break; sleep 0.1; done
+ls "$tmp/running" | wc -l >> "$tmp/counts"; touch "\$out/final.ckpt"; sleep 0.2; rm "$tmp/running/\$seed"
+EOF
+if (TRAIN_JOBS=2 train_runs "ring:default:3 ring:default:4 ring:default:9") > "$tmp/out" 2> "$tmp/err"; then
+  fail "a failed training is not reported"
+fi
+[ -f "$RUNS/ring/default_s3/final.ckpt" ] && [ -f "$RUNS/ring/default_s4/final.ckpt" ] || fail "train_runs: $(cat "$tmp/out")"
+grep -q "^error: a training failed (status 3)" "$tmp/err" || fail "no error line: $(cat "$tmp/err")"
+[ "$(sort -n "$tmp/counts" | tail -1)" = 2 ] || fail "not two side by side: $(cat "$tmp/counts")"
+grep -q "log: $RUNS/ring/default_s3/train.log" "$tmp/out" || fail "the log is not named: $(cat "$tmp/out")"
 echo "ok"
