@@ -127,6 +127,7 @@ evaluate() {
   same_run "$out" "eval --policy $(model_ids "${files[@]}")--task $t --rollouts $ROLLOUTS --seed 0 --correct $corr $*"
   [ -f "$out/rollouts.csv" ] || "$DPGA" eval --policy "${files[@]}" --task "$t" --rollouts "$ROLLOUTS" --seed 0 \
                                   --threads "$THREADS" --correct "$corr" --out "$out" --quiet "$@"
+  keep_result "$out"
 }
 # evaluate_model OUTDIR MODEL TASK CORRECT [extra eval args...] -> OUTDIR/rollouts.csv
 #   (ROLLOUTS per condition, eval seed 0, THREADS)
