@@ -154,7 +154,6 @@ void TrainCli::expect_recorded_and_kept_on_resume(const std::string& name, const
   EXPECT_EQ(log_without_wall(name + "_killed"), log_without_wall(name + "_full"));
 }
 
-// `--routing-per keypoint` (other routing draws); resuming it as the other mode is another config.
 // --keep-every: intermediate checkpoints at its multiples, each the run's state at that step
 // (the same tensors a run killed there leaves in last.ckpt), kept through a resume.
 TEST_F(TrainCli, KeepEveryKeepsTheIntermediateCheckpoints) {
@@ -176,6 +175,7 @@ TEST_F(TrainCli, KeepEveryKeepsTheIntermediateCheckpoints) {
   expect_one_line_error(run(train("keep_bad", "--keep-every -1")), "--keep-every must be >= 0");
 }
 
+// `--routing-per keypoint` (other routing draws); resuming it as the other mode is another config.
 TEST_F(TrainCli, RoutingPerKeypointIsRecordedAndKeptOnResume) {
   expect_recorded_and_kept_on_resume("route", "--routing-per keypoint", "routing_per", "keypoint");
   Result o = run("train --config " + dir_ + "/tiny.json --data " + dir_ + "/tiny.h5 --out " + dir_ +
