@@ -1,6 +1,6 @@
 // Speed figures on the board (or its emulator): ticks per tracker step (2 keypoints, 128 x 96,
 // default config, pyramid build included), per RGB -> gray conversion, per conv2d_s8 call of an
-// m7-like shape, per policy step of the shipped m7 (models/m7_ring.dpga) and its stages. On
+// m7-like shape and conv1d_s16_s16 call of the int16 U-Net's deepest shape, per policy step of the shipped m7 (models/m7_ring.dpga) and its stages. On
 // Cortex-M under `qemu-system-arm ... -icount shift=0` it first calibrates instructions per tick
 // with a loop of known length, then prints instruction counts.
 // Test: target_bench_firmware (cortex-m builds) fails if a tracker step exceeds its budget.
@@ -10,6 +10,7 @@
 #include "dpga_example_scene.h"
 #include "dpga_port.h"
 #include "../src/model_internal.h"  // the policy step's stages, timed one by one below
+#include "../src/kernels/wide.h"     // conv1d_s16_s16 (the int16 U-Net's conv)
 
 #ifndef DPGA_BENCH_MODEL
 #error "DPGA_BENCH_MODEL (path of the .dpga to time) must be defined by the build"
@@ -30,7 +31,10 @@ uint8_t g_state[48 * 1024];
 int8_t g_act_in[32 * 24 * 16];
 int8_t g_act_out[32 * 24 * 32];
 int8_t g_weights[32 * 3 * 3 * 16];
-int32_t g_mult[32], g_shift[32];
+int32_t g_mult[128], g_shift[128];
+int16_t g_s16_in[4 * 128], g_s16_out[4 * 128];
+int8_t g_s16_weights[128 * 5 * 128];
+int64_t g_s16_bias[128];
 alignas(16) uint8_t g_arena[256 * 1024];
 uint8_t g_policy_trackers[64 * 1024];
 
@@ -203,6 +207,21 @@ int main() {
   t0 = dpga_port_ticks();
   dpga::kernels::conv2d_s8(g_act_in, 0, d, g_weights, nullptr, rq, g_act_out);
   report("conv2d_s8 32x24x16->32 3x3 (3538944 MACs)", dpga_port_ticks() - t0, milli_ipt);
+
+  // The int16 U-Net's deepest conv: 4x128 -> 4x128, k 5, pad 2 (the int16 U-Net's
+  // conv1d_s16_s16; 4 x 128 x 128 x 14 valid taps of 20 = 229376 MACs).
+  uint32_t lcg = 1;
+  for (int32_t i = 0; i < 4 * 128; ++i) g_s16_in[i] = static_cast<int16_t>((lcg = lcg * 1664525u + 1013904223u) >> 16);
+  for (int32_t i = 0; i < 128 * 5 * 128; ++i) g_s16_weights[i] = static_cast<int8_t>((lcg = lcg * 1664525u + 1013904223u) >> 24);
+  for (int32_t c = 0; c < 128; ++c) {
+    g_mult[c] = 1 << 30;
+    g_shift[c] = -12;
+    g_s16_bias[c] = 0;
+  }
+  const dpga::kernels::Requant rq16{g_mult, g_shift, 1, 0, -32768, 32767};
+  t0 = dpga_port_ticks();
+  dpga::kernels::conv1d_s16_s16(g_s16_in, 4, 128, g_s16_weights, g_s16_bias, 4, 128, 5, 1, 2, rq16, g_s16_out);
+  report("conv1d_s16_s16 4x128->128 k5 (229376 MACs)", dpga_port_ticks() - t0, milli_ipt);
 
   // One m7 policy step (encoder on the new frame + 8 DDIM steps over the U-Net) of the shipped model.
   const uint8_t* blob = dpga_bench_model;

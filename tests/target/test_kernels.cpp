@@ -129,6 +129,46 @@ void test_requantize_restated() {
   DPGA_CHECK_EQ(mismatches, 0);
 }
 
+// The int64 output stage's restatement (make_rescale64 / rescale64) against fx::requantize64 on
+// every shift in [-50, 20] (total shifts 0..62 and the caps) crossed with edge accumulators (the
+// +-2^47 clamp, int64's ends, ties at every total shift) and multipliers (the 0x7FFF0000 rounding
+// edge, negative ones), then on Philox triples.
+void test_requantize64_restated() {
+  const int64_t big = int64_t{1} << 47;
+  const int64_t accs[] = {INT64_MIN, -big - 1, -big, -big + 1, -(int64_t{1} << 31), -65537, -3, -2, -1, 0, 1, 2, 3,
+                          65537, int64_t{1} << 31, big - 1, big, big + 1, INT64_MAX};
+  const int32_t mults[] = {fx::kInt32Min, -(1 << 30), -1, 0, 1, 32767, 32768, 1 << 30, 0x7FFEFFFF, 0x7FFF0000, fx::kInt32Max};
+  int32_t mismatches = 0, checked = 0;
+  for (int32_t s = -50; s <= 20; ++s)
+    for (int32_t m : mults) {
+      const detail::Rescale64 r = detail::make_rescale64(m, s);
+      for (int64_t a : accs) {
+        mismatches += detail::rescale64(r, a) != fx::requantize64(a, m, s);
+        ++checked;
+      }
+      // m = 2^30 gives m16 = 2^14: p = 2^14 a lands on a tie at total shift e for a = (2k + 1) 2^(e - 15).
+      const int32_t e = 15 - s;
+      if (e >= 16 && e <= 60)
+        for (int32_t k = -3; k <= 3; ++k)
+          for (int32_t d = -1; d <= 1; ++d) {
+            const int64_t a = (2 * k + 1) * (int64_t{1} << (e - 15)) + d;
+            mismatches += detail::rescale64(detail::make_rescale64(1 << 30, s), a) != fx::requantize64(a, 1 << 30, s);
+            ++checked;
+          }
+    }
+  for (uint64_t i = 0; i < 20000; ++i) {
+    const Philox4x32 b = philox_block(95, i, 1);
+    int64_t a = static_cast<int64_t>((uint64_t{b.v[0]} << 32) | b.v[1]);
+    a >>= b.v[3] % 40u;
+    const int32_t m = (i & 1) != 0 ? static_cast<int32_t>((b.v[2] >> 1) | 0x40000000u) : static_cast<int32_t>(b.v[2]);
+    const int32_t s = static_cast<int32_t>(b.v[3] >> 8) % 50 - 35;
+    mismatches += detail::rescale64(detail::make_rescale64(m, s), a) != fx::requantize64(a, m, s);
+    ++checked;
+  }
+  DPGA_CHECK_EQ(mismatches, 0);
+  DPGA_CHECK(checked > 20000);
+}
+
 // rescale_fast (SMMULR and the added-half rounding on Arm) against fx::requantize where it
 // applies: |acc| <= 2^30 - 1, shift in [-31, -1], multiplier != INT32_MIN; edge accumulators
 // (the bound, ties at every right shift: odd multiples of 2^(right - 1) after the product with
@@ -916,6 +956,7 @@ int main(int argc, char** argv) {
   test_requantize_restated();
   test_isqrt_split();
   test_divide_u64_u32();
+  test_requantize64_restated();
   test_rescale_fast();
   test_conv2d();
   test_conv_pair_shapes();

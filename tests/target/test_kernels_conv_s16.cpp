@@ -1,7 +1,9 @@
 // The int16-input conv1d (target/src/kernels/conv.cpp, conv1d_s16_s8 / conv1d_s16_s16; and the
-// transposed conv1d of wide.cpp, conv_transpose1d_s16) in its two forms: the reference loop (one exact dot_s16_s8 per output and channel) and the output
-// channels tiled by 4 (detail::dot4_s16_s8; the Arm DSP path: its SMLAD inner loop runs on
-// Cortex-M and armhf, the same tiling with a plain inner loop elsewhere). Both against a naive
+// transposed conv1d of wide.cpp, conv_transpose1d_s16) in its forms: the reference loop (one exact
+// dot_s16_s8 per output and channel), the output channels tiled by 4 (detail::dot4_s16_s8) and,
+// for in_c % 4 == 0, the pairs form (two outputs re-paired once, the 2x2 loop); the Arm DSP paths
+// (their SMLAD inner loops) run on Cortex-M and armhf, the same layouts with plain inner loops
+// elsewhere. Each against a naive
 // int64 loop written from docs/fixed-point.md (conv1d_s16_s8) and against each other, on the
 // shapes where a tiling goes wrong: out_c not a multiple of 4 (and below 4), in_c * k not a
 // multiple of 4, runs longer than the 508-term int32 chunks, padding and stride at the borders,
@@ -100,17 +102,25 @@ const Shape kShapes[] = {
     {10, 1, 5, 1, 1, 0},    // one tap per output
     {11, 127, 10, 4, 3, 3}, // 508 taps exactly at the centre, odd channel count, stride 3
     {7, 128, 6, 4, 2, 1},   // 512 taps: one full chunk + 4
+    // in_c % 4 == 0: the pairs form too
+    {4, 128, 9, 5, 1, 2},   // the U-Net's deepest level: 640 taps (two chunks of <= 127 groups), odd out_c
+    {9, 64, 5, 5, 2, 2},    // stride 2, odd out_len (the last output a pair with itself)
+    {3, 4, 3, 3, 1, 3},     // pad = k: pairs with one or both outputs entirely in the padding
+    {2, 256, 3, 5, 1, 2},   // in_len < k with 1 280 taps: the pairs form's largest run, clipped
+    {16, 32, 7, 5, 1, 2},   // the eps conv (out_c 7)
+    {6, 8, 5, 1, 1, 0},     // a residual 1x1 conv
+    {11, 64, 6, 4, 3, 3},   // stride 3: the two outputs' valid taps barely overlap
 };
 
 int16_t g_in[2048];
 int8_t g_wt[12 * 1285 + 8];
-int16_t g_ref16[512], g_til16[512], g_pub16[512];
-int8_t g_ref8[512], g_til8[512], g_pub8[512];
+int16_t g_ref16[512], g_til16[512], g_pub16[512], g_par16[512];
+int8_t g_ref8[512], g_til8[512], g_pub8[512], g_par8[512];
 int64_t g_bias[16];
 int32_t g_mult[16], g_shift[16];
 
 void test_conv() {
-  int32_t shapes_run = 0;
+  int32_t shapes_run = 0, pairs_run = 0;
   for (int kind = 0; kind < 3; ++kind)
     for (const Shape& s : kShapes) {
       const int32_t out_len = (s.in_len + 2 * s.pad - s.k) / s.stride + 1;
@@ -133,15 +143,21 @@ void test_conv() {
       const Requant rq8{g_mult, g_shift, 1, -3, -128, 127};
       const int32_t n_out = out_len * s.out_c;
       const int64_t* bias = kind == 2 ? nullptr : g_bias;
-      for (int32_t i = 0; i < 512; ++i) g_ref16[i] = g_til16[i] = g_pub16[i] = 0x5a5a;  // outputs past n_out stay
-      for (int32_t i = 0; i < 512; ++i) g_ref8[i] = g_til8[i] = g_pub8[i] = 0x5a;
+      for (int32_t i = 0; i < 512; ++i) g_ref16[i] = g_til16[i] = g_pub16[i] = g_par16[i] = 0x5a5a;  // outputs past n_out stay
+      for (int32_t i = 0; i < 512; ++i) g_ref8[i] = g_til8[i] = g_pub8[i] = g_par8[i] = 0x5a;
       detail::conv1d_s16_s16_reference(g_in, s.in_len, s.in_c, g_wt, bias, out_len, s.out_c, s.k, s.stride, s.pad, rq16, g_ref16);
       detail::conv1d_s16_s16_tiled(g_in, s.in_len, s.in_c, g_wt, bias, out_len, s.out_c, s.k, s.stride, s.pad, rq16, g_til16);
       conv1d_s16_s16(g_in, s.in_len, s.in_c, g_wt, bias, out_len, s.out_c, s.k, s.stride, s.pad, rq16, g_pub16);
       detail::conv1d_s16_s8_reference(g_in, s.in_len, s.in_c, g_wt, bias, out_len, s.out_c, s.k, s.stride, s.pad, rq8, g_ref8);
       detail::conv1d_s16_s8_tiled(g_in, s.in_len, s.in_c, g_wt, bias, out_len, s.out_c, s.k, s.stride, s.pad, rq8, g_til8);
       conv1d_s16_s8(g_in, s.in_len, s.in_c, g_wt, bias, out_len, s.out_c, s.k, s.stride, s.pad, rq8, g_pub8);
-      int32_t bad_naive = 0, bad_tiled = 0, bad_public = 0, unclamped = 0;
+      const bool pairs = detail::conv1d_s16_pairs_fit(s.in_c, s.k);
+      if (pairs) {  // (else g_par stays the fill and is not compared)
+        detail::conv1d_s16_s16_pairs(g_in, s.in_len, s.in_c, g_wt, bias, out_len, s.out_c, s.k, s.stride, s.pad, rq16, g_par16);
+        detail::conv1d_s16_s8_pairs(g_in, s.in_len, s.in_c, g_wt, bias, out_len, s.out_c, s.k, s.stride, s.pad, rq8, g_par8);
+        ++pairs_run;
+      }
+      int32_t bad_naive = 0, bad_tiled = 0, bad_public = 0, bad_pairs = 0, unclamped = 0;
       for (int32_t t = 0; t < out_len; ++t)
         for (int32_t oc = 0; oc < s.out_c; ++oc) {
           int64_t acc = bias != nullptr ? bias[oc] : 0;
@@ -160,16 +176,19 @@ void test_conv() {
       for (int32_t i = 0; i < 512; ++i) {
         bad_tiled += (g_til16[i] != g_ref16[i]) + (g_til8[i] != g_ref8[i]);
         bad_public += (g_pub16[i] != g_ref16[i]) + (g_pub8[i] != g_ref8[i]);
+        if (pairs) bad_pairs += (g_par16[i] != g_ref16[i]) + (g_par8[i] != g_ref8[i]);
       }
       DPGA_CHECK_EQ(bad_naive, 0);
       DPGA_CHECK_EQ(bad_tiled, 0);
       DPGA_CHECK_EQ(bad_public, 0);
+      DPGA_CHECK_EQ(bad_pairs, 0);
       if (kind == 0) DPGA_CHECK(4 * unclamped >= 3 * n_out);  // the outputs see the sums, not the clamp
       hash_bytes(g_ref16, static_cast<size_t>(n_out) * 2);
       hash_bytes(g_ref8, static_cast<size_t>(n_out));
       ++shapes_run;
     }
   DPGA_CHECK_EQ(shapes_run, 3 * static_cast<int32_t>(sizeof kShapes / sizeof kShapes[0]));
+  DPGA_CHECK_EQ(pairs_run, 3 * 10);  // the shapes with in_c % 4 == 0 and k in_c <= 1280
 }
 
 // conv_transpose1d_s16's two forms against the scatter definition (fixed-point.md: input i, tap j
@@ -241,7 +260,7 @@ void test_transpose() {
   DPGA_CHECK_EQ(shapes_run, 2 * static_cast<int32_t>(sizeof kTShapes / sizeof kTShapes[0]));
 }
 
-constexpr uint32_t kConvS16Hash = 0xf0e36d26u;  // x86-64, aarch64, armhf, Cortex-M (the same bytes)
+constexpr uint32_t kConvS16Hash = 0xe9908962u;  // x86-64, aarch64, armhf, Cortex-M (the same bytes)
 
 }  // namespace
 

@@ -733,13 +733,140 @@ void conv1d_s16_tiled(const int16_t* in, int32_t in_len, int32_t in_c, const int
   }
 }
 
+// The pairs form (the Arm path when in_c % 4 == 0; conv2d_s8's 2x2 scheme on int16): the runs of
+// two outputs are re-paired once into SMLAD pairs ({x0, x2}, {x1, x3} per group of 4 channels,
+// the two outputs interleaved, {A02, A13, B02, B13}), then each weight word serves both outputs,
+// two channels at a time (detail::dot2x2_groups: 16 instructions per 16 MACs against the 4-channel
+// tiling's 24, which loads and re-pairs x once per 4 channels instead of once per output). The
+// taps are the union of both outputs' valid ones, those of one output outside its own read as
+// zeros. int32 partials over at most 127 groups (508 terms, dot_s16_s8's chunk: 508 * 2^22 < 2^31)
+// are added in int64: the exact sums, so the reference's integers. An odd last output is a pair
+// with itself, an odd last channel a pair with itself (weight stride 0).
+constexpr int32_t kMaxPairTaps = 1280;     // k * in_c: the m7 U-Net's largest (k 5 x 256 channels)
+constexpr int32_t kPairChunkGroups = 127;  // 508 terms
+
+bool s16_pairs_fit(int32_t in_c, int32_t k) { return in_c % 4 == 0 && k * in_c <= kMaxPairTaps; }
+
+// One output's words of the interleaved layout (dst[0], dst[1], then every 4 words) for `groups`
+// groups of 4 channels of the input row x, or zeros where x is null (padding).
+inline void s16_row_pairs(const int16_t* x, int32_t groups, uint32_t* dst) {
+  if (x == nullptr) {
+    for (int32_t g = 0; g < groups; ++g, dst += 4) dst[0] = dst[1] = 0;
+    return;
+  }
+  for (int32_t g = 0; g < groups; ++g, dst += 4, x += 4) {
+#if defined(DPGA_KERNELS_SIMD32)
+    uint32_t x01, x23;  // little-endian halfword pairs (two LDR; x may be only halfword-aligned)
+    memcpy(&x01, x, 4);
+    memcpy(&x23, x + 2, 4);
+    dst[0] = (x01 & 0xFFFFu) | (x23 << 16);          // PKHBT
+    dst[1] = (x01 >> 16) | (x23 & 0xFFFF0000u);      // PKHTB
+#else
+    dst[0] = uint32_t{static_cast<uint16_t>(x[0])} | (uint32_t{static_cast<uint16_t>(x[2])} << 16);
+    dst[1] = uint32_t{static_cast<uint16_t>(x[1])} | (uint32_t{static_cast<uint16_t>(x[3])} << 16);
+#endif
+  }
+}
+
+// acc = {A.w0, A.w1, B.w0, B.w1} += `groups` groups of the interleaved pairs against the weight
+// rows w and w + stride: dot2x2_groups on Arm, the same sums in plain code elsewhere (so the
+// kernel tests check the layout on every architecture).
+inline void dot2x2_s16_pairs(const uint32_t* ab, int32_t groups, const int8_t* w, int32_t stride, int32_t acc[4]) {
+#if defined(DPGA_KERNELS_SIMD32)
+  detail::dot2x2_groups(ab, groups, w, stride, acc);
+#else
+  const int8_t* w1 = w + stride;
+  for (int32_t g = 0; g < groups; ++g, ab += 4, w += 4, w1 += 4) {
+    const int32_t a0 = static_cast<int16_t>(ab[0] & 0xFFFFu), a2 = static_cast<int16_t>(ab[0] >> 16);
+    const int32_t a1 = static_cast<int16_t>(ab[1] & 0xFFFFu), a3 = static_cast<int16_t>(ab[1] >> 16);
+    const int32_t b0 = static_cast<int16_t>(ab[2] & 0xFFFFu), b2 = static_cast<int16_t>(ab[2] >> 16);
+    const int32_t b1 = static_cast<int16_t>(ab[3] & 0xFFFFu), b3 = static_cast<int16_t>(ab[3] >> 16);
+    acc[0] += a0 * w[0] + a1 * w[1] + a2 * w[2] + a3 * w[3];
+    acc[1] += a0 * w1[0] + a1 * w1[1] + a2 * w1[2] + a3 * w1[3];
+    acc[2] += b0 * w[0] + b1 * w[1] + b2 * w[2] + b3 * w[3];
+    acc[3] += b0 * w1[0] + b1 * w1[1] + b2 * w1[2] + b3 * w1[3];
+  }
+#endif
+}
+
+// Valid taps [lo, hi) of output t (empty when hi <= lo).
+inline void s16_valid_taps(int32_t t, int32_t stride, int32_t pad, int32_t k, int32_t in_len, int32_t* lo,
+                           int32_t* hi) {
+  const int32_t i0 = t * stride - pad;
+  *lo = i0 < 0 ? -i0 : 0;
+  *hi = i0 + k > in_len ? in_len - i0 : k;
+}
+
+#if defined(__GNUC__) && !defined(__clang__)
+__attribute__((noinline, noclone))
+#endif
+void conv1d_s16_pairs_in(const int16_t* in, int32_t in_len, int32_t in_c, const int8_t* weights, const int64_t* bias,
+                         int32_t out_len, int32_t out_c, int32_t k, int32_t stride, int32_t pad, const Requant& rq,
+                         int8_t* out8, int16_t* out16, uint32_t* ab) {
+  const int32_t w_row = k * in_c, row_groups = in_c >> 2;
+  for (int32_t t = 0; t < out_len; t += 2) {
+    const bool single = t + 1 == out_len;
+    const int32_t tb = single ? t : t + 1;
+    int32_t lo_a, hi_a, lo_b, hi_b;
+    s16_valid_taps(t, stride, pad, k, in_len, &lo_a, &hi_a);
+    s16_valid_taps(tb, stride, pad, k, in_len, &lo_b, &hi_b);
+    // 0 <= lo and hi <= k, so the span stays within the kernel (taps of an output in the padding
+    // read as zeros)
+    const int32_t j0 = lo_a < lo_b ? lo_a : lo_b, j1 = hi_a > hi_b ? hi_a : hi_b;
+    const int32_t groups = j1 > j0 ? (j1 - j0) * row_groups : 0;
+    for (int32_t j = j0; j < j1; ++j) {
+      const int32_t ia = t * stride - pad + j, ib = tb * stride - pad + j;
+      uint32_t* dst = ab + 4 * (j - j0) * row_groups;
+      s16_row_pairs(ia >= 0 && ia < in_len ? in + ia * in_c : nullptr, row_groups, dst);
+      s16_row_pairs(ib >= 0 && ib < in_len ? in + ib * in_c : nullptr, row_groups, dst + 2);
+    }
+    const int8_t* w0 = weights + (groups > 0 ? j0 : 0) * in_c;
+    for (int32_t oc = 0; oc < out_c; oc += 2) {
+      const bool last_single = oc + 1 == out_c;
+      const int32_t oc1 = last_single ? oc : oc + 1;
+      const int64_t b0 = bias != nullptr ? bias[oc] : 0, b1 = bias != nullptr ? bias[oc1] : 0;
+      int64_t acc[4] = {b0, b1, b0, b1};
+      const int8_t* w = w0 + oc * w_row;
+      for (int32_t g0 = 0; g0 < groups; g0 += kPairChunkGroups) {
+        const int32_t n = groups - g0 < kPairChunkGroups ? groups - g0 : kPairChunkGroups;
+        int32_t part[4] = {0, 0, 0, 0};
+        dot2x2_s16_pairs(ab + 4 * g0, n, w + 4 * g0, last_single ? 0 : w_row, part);
+        for (int32_t r = 0; r < 4; ++r) acc[r] += part[r];
+      }
+      const int32_t channels = last_single ? 1 : 2, outputs = single ? 1 : 2;
+      const detail::Rescale64 r[2] = {detail::rescale64_of(rq, oc), detail::rescale64_of(rq, oc1)};
+      for (int32_t u = 0; u < outputs; ++u)
+        for (int32_t c = 0; c < channels; ++c) {
+          const int32_t v = detail::output_stage64(acc[2 * u + c], r[c], rq);
+          const int32_t o = (u == 0 ? t : tb) * out_c + oc + c;
+          if (out8 != nullptr)
+            out8[o] = static_cast<int8_t>(v);
+          else
+            out16[o] = static_cast<int16_t>(v);
+        }
+    }
+  }
+}
+
+// The pairs buffer lives in this frame, not in the loop's: spilled locals above a 5 KB array cost
+// an address computation per access (Thumb-2 load offsets reach 4 KB).
+void conv1d_s16_pairs(const int16_t* in, int32_t in_len, int32_t in_c, const int8_t* weights, const int64_t* bias,
+                      int32_t out_len, int32_t out_c, int32_t k, int32_t stride, int32_t pad, const Requant& rq,
+                      int8_t* out8, int16_t* out16) {
+  uint32_t ab[kMaxPairTaps];  // 4 words per group of 4 taps: up to kMaxPairTaps taps
+  conv1d_s16_pairs_in(in, in_len, in_c, weights, bias, out_len, out_c, k, stride, pad, rq, out8, out16, ab);
+}
+
 }  // namespace
 
 void conv1d_s16_s8(const int16_t* in, int32_t in_len, int32_t in_c, const int8_t* weights, const int64_t* bias,
                    int32_t out_len, int32_t out_c, int32_t k, int32_t stride, int32_t pad, const Requant& rq,
                    int8_t* out) {
 #if defined(DPGA_KERNELS_SIMD32)
-  conv1d_s16_tiled(in, in_len, in_c, weights, bias, out_len, out_c, k, stride, pad, rq, out, nullptr);
+  if (s16_pairs_fit(in_c, k))
+    conv1d_s16_pairs(in, in_len, in_c, weights, bias, out_len, out_c, k, stride, pad, rq, out, nullptr);
+  else
+    conv1d_s16_tiled(in, in_len, in_c, weights, bias, out_len, out_c, k, stride, pad, rq, out, nullptr);
 #else
   conv1d_s16_reference<int8_t>(in, in_len, in_c, weights, bias, out_len, out_c, k, stride, pad, rq, out);
 #endif
@@ -749,7 +876,10 @@ void conv1d_s16_s16(const int16_t* in, int32_t in_len, int32_t in_c, const int8_
                     int32_t out_len, int32_t out_c, int32_t k, int32_t stride, int32_t pad, const Requant& rq,
                     int16_t* out) {
 #if defined(DPGA_KERNELS_SIMD32)
-  conv1d_s16_tiled(in, in_len, in_c, weights, bias, out_len, out_c, k, stride, pad, rq, nullptr, out);
+  if (s16_pairs_fit(in_c, k))
+    conv1d_s16_pairs(in, in_len, in_c, weights, bias, out_len, out_c, k, stride, pad, rq, nullptr, out);
+  else
+    conv1d_s16_tiled(in, in_len, in_c, weights, bias, out_len, out_c, k, stride, pad, rq, nullptr, out);
 #else
   conv1d_s16_reference<int16_t>(in, in_len, in_c, weights, bias, out_len, out_c, k, stride, pad, rq, out);
 #endif
@@ -775,6 +905,17 @@ void conv1d_s16_s8_tiled(const int16_t* in, int32_t in_len, int32_t in_c, const 
                          int32_t out_len, int32_t out_c, int32_t k, int32_t stride, int32_t pad, const Requant& rq,
                          int8_t* out) {
   conv1d_s16_tiled(in, in_len, in_c, weights, bias, out_len, out_c, k, stride, pad, rq, out, nullptr);
+}
+bool conv1d_s16_pairs_fit(int32_t in_c, int32_t k) { return s16_pairs_fit(in_c, k); }
+void conv1d_s16_s16_pairs(const int16_t* in, int32_t in_len, int32_t in_c, const int8_t* weights, const int64_t* bias,
+                          int32_t out_len, int32_t out_c, int32_t k, int32_t stride, int32_t pad, const Requant& rq,
+                          int16_t* out) {
+  conv1d_s16_pairs(in, in_len, in_c, weights, bias, out_len, out_c, k, stride, pad, rq, nullptr, out);
+}
+void conv1d_s16_s8_pairs(const int16_t* in, int32_t in_len, int32_t in_c, const int8_t* weights, const int64_t* bias,
+                         int32_t out_len, int32_t out_c, int32_t k, int32_t stride, int32_t pad, const Requant& rq,
+                         int8_t* out) {
+  conv1d_s16_pairs(in, in_len, in_c, weights, bias, out_len, out_c, k, stride, pad, rq, out, nullptr);
 }
 }  // namespace detail
 

@@ -206,11 +206,45 @@ inline int32_t output_stage(int32_t acc, const Requant& rq, int32_t channel) {
                               rq.act_max);
 }
 
+// fx::requantize64 restated with its per-channel part split off (m16 and the total shift, once
+// per channel where a loop allows): the same int32 for every (acc, multiplier, shift), test_kernels
+// compares the two on edge and random inputs. fx's rounding shift (remainder against threshold,
+// half away from zero) is (p + 2^(e-1) - [p < 0]) >> e: with p = q 2^e + r both add 1 to q exactly
+// when r >= 2^(e-1) + [p < 0]. |p| <= 2^62 (acc clamped to 2^47, |m16| <= 2^15), so the sum fits
+// int64. On 32-bit cores this is an inline 64-bit shift instead of fx's mask, threshold and
+// 64-bit compares.
+struct Rescale64 {
+  int32_t m16;    // the multiplier rounded to 16 bits (fx::requantize64's rule)
+  int32_t right;  // total rounding right shift, 0..62
+};
+
+inline Rescale64 make_rescale64(int32_t multiplier, int32_t shift) {
+  Rescale64 r;
+  r.m16 = multiplier >= 0x7FFF0000 ? 0x7FFF : static_cast<int32_t>((static_cast<int64_t>(multiplier) + (1 << 15)) >> 16);
+  const int32_t total = 15 - shift;
+  r.right = total < 0 ? 0 : (total > 62 ? 62 : total);
+  return r;
+}
+
+inline int32_t rescale64(const Rescale64& r, int64_t acc) {
+  const int64_t limit = int64_t{1} << 47;
+  if (acc > limit) acc = limit;
+  if (acc < -limit) acc = -limit;
+  int64_t p = acc * r.m16;
+  if (r.right > 0) p = (p + (int64_t{1} << (r.right - 1)) - (p < 0 ? 1 : 0)) >> r.right;
+  return fx::saturate_to_int32(p);
+}
+
 // The int64 output stage (int16-activation kernels): requantize64 instead of requantize.
-inline int32_t output_stage64(int64_t acc, const Requant& rq, int32_t channel) {
+inline int32_t output_stage64(int64_t acc, const Rescale64& r, const Requant& rq) {
+  return add_zero_point_clamp(rescale64(r, acc), rq.out_zero_point, rq.act_min, rq.act_max);
+}
+inline Rescale64 rescale64_of(const Requant& rq, int32_t channel) {
   const int32_t i = channel * rq.channel_stride;
-  return add_zero_point_clamp(fx::requantize64(acc, rq.multiplier[i], rq.shift[i]), rq.out_zero_point, rq.act_min,
-                              rq.act_max);
+  return make_rescale64(rq.multiplier[i], rq.shift[i]);
+}
+inline int32_t output_stage64(int64_t acc, const Requant& rq, int32_t channel) {
+  return output_stage64(acc, rescale64_of(rq, channel), rq);
 }
 
 }  // namespace detail

@@ -30,10 +30,11 @@ void conv1d_s16_s16(const int16_t* in, int32_t in_len, int32_t in_c, const int8_
                     int32_t out_len, int32_t out_c, int32_t k, int32_t stride, int32_t pad, const Requant& rq,
                     int16_t* out);
 
-// Both forms of conv1d_s16_s8 / conv1d_s16_s16 / conv_transpose1d_s16, for the kernel tests: the
+// The forms of conv1d_s16_s8 / conv1d_s16_s16 / conv_transpose1d_s16, for the kernel tests: the
 // reference loop (one exact dot per output, channel and run; what every core without the Arm DSP
 // extension runs) and the output channels tiled by 4 (what the public calls run with
-// DPGA_KERNELS_SIMD32; portable code with the SMLAD inner loop only on Arm). Same bytes.
+// DPGA_KERNELS_SIMD32 where the pairs form below does not fit; portable code with the SMLAD inner
+// loop only on Arm). Same bytes.
 namespace detail {
 void conv1d_s16_s16_reference(const int16_t* in, int32_t in_len, int32_t in_c, const int8_t* weights,
                               const int64_t* bias, int32_t out_len, int32_t out_c, int32_t k, int32_t stride,
@@ -45,6 +46,16 @@ void conv1d_s16_s8_reference(const int16_t* in, int32_t in_len, int32_t in_c, co
                              const int64_t* bias, int32_t out_len, int32_t out_c, int32_t k, int32_t stride,
                              int32_t pad, const Requant& rq, int8_t* out);
 void conv1d_s16_s8_tiled(const int16_t* in, int32_t in_len, int32_t in_c, const int8_t* weights, const int64_t* bias,
+                         int32_t out_len, int32_t out_c, int32_t k, int32_t stride, int32_t pad, const Requant& rq,
+                         int8_t* out);
+// The pairs form (what the public conv1d_s16_s8 / conv1d_s16_s16 run with DPGA_KERNELS_SIMD32 when
+// conv1d_s16_pairs_fit: in_c % 4 == 0, k * in_c <= 1280; the tiled form otherwise): two outputs
+// re-paired once, each weight word serving both (the 2x2 SMLAD loop on Arm, plain code elsewhere).
+bool conv1d_s16_pairs_fit(int32_t in_c, int32_t k);
+void conv1d_s16_s16_pairs(const int16_t* in, int32_t in_len, int32_t in_c, const int8_t* weights, const int64_t* bias,
+                          int32_t out_len, int32_t out_c, int32_t k, int32_t stride, int32_t pad, const Requant& rq,
+                          int16_t* out);
+void conv1d_s16_s8_pairs(const int16_t* in, int32_t in_len, int32_t in_c, const int8_t* weights, const int64_t* bias,
                          int32_t out_len, int32_t out_c, int32_t k, int32_t stride, int32_t pad, const Requant& rq,
                          int8_t* out);
 // The same two forms of conv_transpose1d_s16 (below).
