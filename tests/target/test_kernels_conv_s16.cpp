@@ -7,7 +7,8 @@
 // int64 loop written from docs/fixed-point.md (conv1d_s16_s8) and against each other, on the
 // shapes where a tiling goes wrong: out_c not a multiple of 4 (and below 4), in_c * k not a
 // multiple of 4, runs longer than the 508-term int32 chunks, padding and stride at the borders,
-// outputs entirely in the padding, halfword-aligned x and unaligned weight rows; the extreme
+// outputs entirely in the padding, halfword-aligned x and unaligned weight rows (dot4, and the
+// pairs form in test_pairs_unaligned); the extreme
 // values make any chunk longer than 508 terms overflow int32. One hash of all outputs, the same
 // on every architecture.
 #include "dpga/dpga.h"
@@ -110,6 +111,8 @@ const Shape kShapes[] = {
     {16, 32, 7, 5, 1, 2},   // the eps conv (out_c 7)
     {6, 8, 5, 1, 1, 0},     // a residual 1x1 conv
     {11, 64, 6, 4, 3, 3},   // stride 3: the two outputs' valid taps barely overlap
+    {5, 8, 1, 3, 1, 1},     // out_c 1: the odd last channel only
+    {1, 8, 3, 1, 1, 0},     // out_len 1: the odd last output only
 };
 
 int16_t g_in[2048];
@@ -188,7 +191,38 @@ void test_conv() {
       ++shapes_run;
     }
   DPGA_CHECK_EQ(shapes_run, 3 * static_cast<int32_t>(sizeof kShapes / sizeof kShapes[0]));
-  DPGA_CHECK_EQ(pairs_run, 3 * 10);  // the shapes with in_c % 4 == 0 and k in_c <= 1280
+  DPGA_CHECK_EQ(pairs_run, 3 * 12);  // the shapes with in_c % 4 == 0 and k in_c <= 1280
+}
+
+// The pairs form (and the public call) on an x that is only halfword-aligned and weight rows at
+// an odd byte offset: the Arm path loads x with LDR (unaligned allowed) and only its own buffer
+// with LDRD. Against the reference on the same pointers.
+void test_pairs_unaligned() {
+  const Shape s{6, 64, 5, 5, 1, 2};
+  const int32_t out_len = (s.in_len + 2 * s.pad - s.k) / s.stride + 1, taps = s.k * s.in_c;
+  DPGA_CHECK(detail::conv1d_s16_pairs_fit(s.in_c, s.k));
+  fill_s16(g_in, s.in_len * s.in_c + 1, 80, 0);
+  fill_s8(g_wt, s.out_c * taps + 1, 81, 0);
+  for (int32_t c = 0; c < s.out_c; ++c) {
+    g_bias[c] = int64_t{draw(82, uint32_t(c), -100000, 100000)} * taps;
+    g_mult[c] = static_cast<int32_t>(0x40000000u | static_cast<uint32_t>(draw(83, uint32_t(c), 0, 0x3FFFFFFF)));
+    g_shift[c] = -15 + draw(84, uint32_t(c), 0, 2);
+  }
+  const Requant rq16{g_mult, g_shift, 1, 0, -32768, 32767};
+  const int16_t* x = g_in + 1;
+  const int8_t* w = g_wt + 1;
+  detail::conv1d_s16_s16_reference(x, s.in_len, s.in_c, w, g_bias, out_len, s.out_c, s.k, s.stride, s.pad, rq16, g_ref16);
+  detail::conv1d_s16_s16_pairs(x, s.in_len, s.in_c, w, g_bias, out_len, s.out_c, s.k, s.stride, s.pad, rq16, g_par16);
+  conv1d_s16_s16(x, s.in_len, s.in_c, w, g_bias, out_len, s.out_c, s.k, s.stride, s.pad, rq16, g_pub16);
+  int32_t bad_pairs = 0, bad_public = 0, distinct = 0;
+  for (int32_t i = 0; i < out_len * s.out_c; ++i) {
+    bad_pairs += g_par16[i] != g_ref16[i];
+    bad_public += g_pub16[i] != g_ref16[i];
+    distinct += i > 0 && g_ref16[i] != g_ref16[i - 1];
+  }
+  DPGA_CHECK_EQ(bad_pairs, 0);
+  DPGA_CHECK_EQ(bad_public, 0);
+  DPGA_CHECK(distinct > out_len * s.out_c / 2);  // the outputs are sums, not a constant clamp
 }
 
 // conv_transpose1d_s16's two forms against the scatter definition (fixed-point.md: input i, tap j
@@ -260,13 +294,14 @@ void test_transpose() {
   DPGA_CHECK_EQ(shapes_run, 2 * static_cast<int32_t>(sizeof kTShapes / sizeof kTShapes[0]));
 }
 
-constexpr uint32_t kConvS16Hash = 0xe9908962u;  // x86-64, aarch64, armhf, Cortex-M (the same bytes)
+constexpr uint32_t kConvS16Hash = 0x2e5a1ee4u;  // x86-64, aarch64, armhf, Cortex-M (the same bytes)
 
 }  // namespace
 
 int main(int argc, char** argv) {
   test_dot4();
   test_conv();
+  test_pairs_unaligned();
   test_transpose();
   return harness::finish_with_hash(argc, argv, "kernels_conv_s16", harness::output_hash(), kConvS16Hash, "kernels_conv_s16_hash");
 }

@@ -745,7 +745,8 @@ void conv1d_s16_tiled(const int16_t* in, int32_t in_len, int32_t in_c, const int
 constexpr int32_t kMaxPairTaps = 1280;     // k * in_c: the m7 U-Net's largest (k 5 x 256 channels)
 constexpr int32_t kPairChunkGroups = 127;  // 508 terms
 
-bool s16_pairs_fit(int32_t in_c, int32_t k) { return in_c % 4 == 0 && k * in_c <= kMaxPairTaps; }
+// (k <= kMaxPairTaps / in_c: k * in_c itself could overflow for an absurd k)
+bool s16_pairs_fit(int32_t in_c, int32_t k) { return in_c % 4 == 0 && (in_c == 0 || k <= kMaxPairTaps / in_c); }
 
 // One output's words of the interleaved layout (dst[0], dst[1], then every 4 words) for `groups`
 // groups of 4 channels of the input row x, or zeros where x is null (padding).
@@ -759,8 +760,8 @@ inline void s16_row_pairs(const int16_t* x, int32_t groups, uint32_t* dst) {
     uint32_t x01, x23;  // little-endian halfword pairs (two LDR; x may be only halfword-aligned)
     memcpy(&x01, x, 4);
     memcpy(&x23, x + 2, 4);
-    dst[0] = (x01 & 0xFFFFu) | (x23 << 16);          // PKHBT
-    dst[1] = (x01 >> 16) | (x23 & 0xFFFF0000u);      // PKHTB
+    dst[0] = (x01 & 0xFFFFu) | (x23 << 16);  // {x0, x2}
+    dst[1] = (x01 >> 16) | (x23 & 0xFFFF0000u);  // {x1, x3}
 #else
     dst[0] = uint32_t{static_cast<uint16_t>(x[0])} | (uint32_t{static_cast<uint16_t>(x[2])} << 16);
     dst[1] = uint32_t{static_cast<uint16_t>(x[1])} | (uint32_t{static_cast<uint16_t>(x[3])} << 16);
