@@ -136,6 +136,49 @@ void test_add() {
   DPGA_CHECK_EQ(bad, 0);
 }
 
+// add_s16_s16 against the formula: the quantizer's parameters (zero points 0, left shift 15, input
+// scales <= 1/2: the kernel's short path, with a plain and a left-shifting output rescale), and
+// parameters that take the general loop (left shift 17 saturating, a zero point outside int16,
+// an input multiplier of INT32_MIN, an input scale > 1 with a left shift in the rescale).
+// Inputs over the whole range, with pairs of ends so that sums saturate.
+void test_add_s16_s16() {
+  static int16_t a[700], b[700], out[700];
+  fill_s16(a, 700, 20);
+  fill_s16(b, 700, 21);
+  for (int32_t i = 2; i < 12; ++i) {
+    a[i] = static_cast<int16_t>((i & 1) != 0 ? 32767 : -32768);
+    b[i] = static_cast<int16_t>((i & 2) != 0 ? 32767 : -32768);
+  }
+  // Input scales 2^-1 .. 2^-2 with output 2^-14 as the quantizer makes them; those with an output
+  // left shift use small input scales, so that the outputs stay inside the clamp.
+  const AddParams params[] = {
+      {0, 1518500250, -1, 0, 1073741824, -2, 15, 1431655765, -14, 0, -32768, 32767},    // short path
+      {0, 1073741824, -20, 0, 1500000000, -21, 15, 1073741824, 1, 7, -32768, 32767},    // short, output left shift
+      {0, 1300000000, -2, 0, 1100000000, -1, 15, 1431655765, -13, -5, 0, 32767},        // short, relu clamp
+      {0, 1518500250, -1, 0, 1073741824, -2, 17, 1431655765, -16, 0, -32768, 32767},    // left 17: saturates
+      {40000, 1518500250, -3, 0, 1073741824, -2, 15, 1431655765, -14, 0, -32768, 32767},  // zp outside int16
+      {0, -2147483647 - 1, -1, 0, 1073741824, -2, 15, 1431655765, -14, 0, -32768, 32767},  // INT32_MIN multiplier
+      {0, 1073741824, 1, 0, 1073741824, -20, 15, 1073741824, -19, 0, -32768, 32767},    // input scale > 1
+  };
+  int32_t bad = 0;
+  for (const AddParams& p : params) {
+    add_s16_s16(a, b, 700, p, out);
+    int32_t inside = 0;
+    for (int32_t i = 0; i < 700; ++i) {
+      const int32_t x1 = fx::requantize(fx::saturating_left_shift(a[i] - p.zero_point1, p.left_shift), p.multiplier1, p.shift1);
+      const int32_t x2 = fx::requantize(fx::saturating_left_shift(b[i] - p.zero_point2, p.left_shift), p.multiplier2, p.shift2);
+      const int32_t sum = fx::saturate_to_int32(int64_t{x1} + x2);
+      const int64_t v = fx::saturate_to_int32(int64_t{fx::requantize(sum, p.out_multiplier, p.out_shift)} + p.out_zero_point);
+      const int64_t want = clamp64(v, p.act_min, p.act_max);
+      bad += out[i] != want;
+      inside += want > p.act_min && want < p.act_max;
+    }
+    DPGA_CHECK(3 * inside >= 700);  // a third or more see the sums, not the clamp (relu: half clamp at 0)
+    hash_bytes(out, sizeof out);
+  }
+  DPGA_CHECK_EQ(bad, 0);
+}
+
 void test_conv1d_s16_s16() {
   constexpr int32_t kLen = 11, kIn = 32, kOut = 7, kK = 3;
   static int16_t x[kLen * kIn], out[kLen * kOut];
@@ -170,7 +213,7 @@ void test_conv1d_s16_s16() {
   }
 }
 
-constexpr uint32_t kWideHash = 0x53ccd641u;  // x86-64, aarch64, armhf, Cortex-M (the same bytes)
+constexpr uint32_t kWideHash = 0xceb40758u;  // x86-64, aarch64, armhf, Cortex-M (the same bytes)
 
 }  // namespace
 
@@ -178,6 +221,7 @@ int main(int argc, char** argv) {
   test_tables();
   test_film();
   test_add();
+  test_add_s16_s16();
   test_conv1d_s16_s16();
   return harness::finish_with_hash(argc, argv, "kernels_wide", harness::output_hash(), kWideHash, "kernels_wide_hash");
 }

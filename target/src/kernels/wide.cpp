@@ -91,6 +91,24 @@ void add_s16_s16(const int16_t* in1, const int16_t* in2, int32_t count, const Ad
   const detail::Rescale ro = detail::make_rescale(p.out_multiplier, p.out_shift);
   const int32_t zp1 = p.zero_point1, zp2 = p.zero_point2, left = p.left_shift, zpo = p.out_zero_point;
   const int32_t lo = p.act_min, hi = p.act_max;
+  // The quantizer's parameters (zero points in int16, left shift 15, input scales <= 1/2): then
+  // |x - zp| <= 65535 and 65535 2^15 < 2^31, so the saturating left shift is a plain one, and the
+  // input rescales have no left shift (rescale_plain). The same integers in about half the
+  // instructions of the general loop below (the int16 U-Net's residual adds).
+  const bool zps16 = zp1 >= -32768 && zp1 <= 32767 && zp2 >= -32768 && zp2 <= 32767;
+  if (zps16 && left >= 0 && left <= 15 && detail::rescale_is_plain(r1) && detail::rescale_is_plain(r2)) {
+    const int32_t scale = int32_t{1} << left;
+    const bool out_plain = detail::rescale_is_plain(ro);
+    for (int32_t i = 0; i < count; ++i) {
+      const int32_t x1 = detail::rescale_plain(r1, (in1[i] - zp1) * scale);
+      const int32_t x2 = detail::rescale_plain(r2, (in2[i] - zp2) * scale);
+      const int32_t sum = sat_add32(x1, x2);
+      int32_t s = sat_add32(out_plain ? detail::rescale_plain(ro, sum) : detail::rescale(ro, sum), zpo);
+      s = s < lo ? lo : (s > hi ? hi : s);
+      out[i] = static_cast<int16_t>(s);
+    }
+    return;
+  }
   for (int32_t i = 0; i < count; ++i) {
     const int32_t x1 = detail::rescale(r1, detail::saturating_left_shift(in1[i] - zp1, left));
     const int32_t x2 = detail::rescale(r2, detail::saturating_left_shift(in2[i] - zp2, left));
