@@ -12,6 +12,16 @@
 namespace dpga {
 namespace kernels {
 
+namespace {
+// Valid kernel range [lo, hi) of one output along one axis (empty when hi <= lo; 0 <= lo and
+// hi <= k always).
+inline void valid_taps(int32_t o, int32_t stride, int32_t pad, int32_t k, int32_t in_size, int32_t* lo, int32_t* hi) {
+  const int32_t i0 = o * stride - pad;
+  *lo = i0 < 0 ? -i0 : 0;
+  *hi = i0 + k > in_size ? in_size - i0 : k;
+}
+}  // namespace
+
 #if defined(DPGA_KERNELS_SIMD32)
 namespace {
 // Arm DSP paths (CMSIS-NN's 2x2 scheme): the patches of two outputs are converted to SMLAD pairs
@@ -35,13 +45,6 @@ inline void pixel_pairs(const int8_t* px, uint32_t zp_pair, int32_t groups, uint
     dst[0] = __ssub16(__sxtb16(v), zp_pair);
     dst[1] = __ssub16(detail::sxtb16_ror8(v), zp_pair);
   }
-}
-
-// Valid kernel range [lo, hi) of one output along one axis.
-inline void valid_taps(int32_t o, int32_t stride, int32_t pad, int32_t k, int32_t in_size, int32_t* lo, int32_t* hi) {
-  const int32_t i0 = o * stride - pad;
-  *lo = i0 < 0 ? -i0 : 0;
-  *hi = i0 + k > in_size ? in_size - i0 : k;
 }
 
 // The output stage with its parameters in registers (a store through int8_t* may alias the
@@ -790,14 +793,6 @@ inline void dot2x2_s16_pairs(const uint32_t* ab, int32_t groups, const int8_t* w
 #endif
 }
 
-// Valid taps [lo, hi) of output t (empty when hi <= lo).
-inline void s16_valid_taps(int32_t t, int32_t stride, int32_t pad, int32_t k, int32_t in_len, int32_t* lo,
-                           int32_t* hi) {
-  const int32_t i0 = t * stride - pad;
-  *lo = i0 < 0 ? -i0 : 0;
-  *hi = i0 + k > in_len ? in_len - i0 : k;
-}
-
 #if defined(__GNUC__) && !defined(__clang__)
 __attribute__((noinline, noclone))
 #endif
@@ -809,8 +804,8 @@ void conv1d_s16_pairs_in(const int16_t* in, int32_t in_len, int32_t in_c, const 
     const bool single = t + 1 == out_len;
     const int32_t tb = single ? t : t + 1;
     int32_t lo_a, hi_a, lo_b, hi_b;
-    s16_valid_taps(t, stride, pad, k, in_len, &lo_a, &hi_a);
-    s16_valid_taps(tb, stride, pad, k, in_len, &lo_b, &hi_b);
+    valid_taps(t, stride, pad, k, in_len, &lo_a, &hi_a);
+    valid_taps(tb, stride, pad, k, in_len, &lo_b, &hi_b);
     // 0 <= lo and hi <= k, so the span stays within the kernel (taps of an output in the padding
     // read as zeros)
     const int32_t j0 = lo_a < lo_b ? lo_a : lo_b, j1 = hi_a > hi_b ? hi_a : hi_b;
