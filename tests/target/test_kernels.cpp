@@ -8,6 +8,7 @@
 #include "dpga_shared/gaussian.h"
 #include "dpga_shared/philox.h"
 #include "harness.h"
+#include "naive_norm.h"
 #include "../../target/src/kernels/norm_internal.h"     // the encoder's multi-row layer norm
 #include "../../target/src/kernels/requant_internal.h"  // the kernels' fast requantize, checked below
 
@@ -40,11 +41,7 @@ void fill_requant(int32_t* m, int32_t* s, int32_t n, uint32_t stream) {
   }
 }
 
-int32_t ref_out(int32_t acc, const Requant& rq, int32_t c) {
-  int64_t v = static_cast<int64_t>(fx::requantize(acc, rq.multiplier[c * rq.channel_stride], rq.shift[c * rq.channel_stride])) +
-              rq.out_zero_point;
-  return static_cast<int32_t>(v < rq.act_min ? rq.act_min : (v > rq.act_max ? rq.act_max : v));
-}
+using naive::requant_out;
 
 int32_t g_m[64], g_s[64];
 
@@ -231,7 +228,7 @@ void test_conv2d() {
               const int32_t x = inside ? in[(iy * 11 + ix) * 5 + ic] : zp;  // padding = zero point
               acc += (x - zp) * w[((oc * 3 + ky) * 3 + kx) * 5 + ic];
             }
-        mismatches += out[(oy * 6 + ox) * 8 + oc] != ref_out(acc, rq, oc);
+        mismatches += out[(oy * 6 + ox) * 8 + oc] != requant_out(acc, rq, oc);
       }
   DPGA_CHECK_EQ(mismatches, 0);
   hash_bytes(out, sizeof out);
@@ -253,7 +250,7 @@ int32_t conv2d_mismatches(const int8_t* in, int32_t zp, const Conv2dDims& d, con
               const int32_t x = inside ? in[(iy * d.in_w + ix) * d.in_c + ic] : zp;
               acc += (x - zp) * w[((oc * d.k_h + ky) * d.k_w + kx) * d.in_c + ic];
             }
-        mismatches += out[(oy * d.out_w + ox) * d.out_c + oc] != ref_out(acc, rq, oc);
+        mismatches += out[(oy * d.out_w + ox) * d.out_c + oc] != requant_out(acc, rq, oc);
       }
   return mismatches;
 }
@@ -341,14 +338,14 @@ void test_odd_shapes() {
           for (int32_t kx = 0; kx < 2; ++kx)
             for (int32_t ic = 0; ic < 3; ++ic)
               acc += (in[((oy + ky) * 4 + ox + kx) * 3 + ic] + 6) * w[((oc * 2 + ky) * 2 + kx) * 3 + ic];
-        mismatches += out[(oy * 3 + ox) * 7 + oc] != ref_out(acc, rq, oc);
+        mismatches += out[(oy * 3 + ox) * 7 + oc] != requant_out(acc, rq, oc);
       }
   linear_s8(lin_in, 9, 2, 37, lin_w, bias, 5, rq, lin_out);
   for (int32_t r = 0; r < 2; ++r)
     for (int32_t o = 0; o < 5; ++o) {
       int32_t acc = bias[o];
       for (int32_t i = 0; i < 37; ++i) acc += (lin_in[r * 37 + i] - 9) * lin_w[o * 37 + i];
-      mismatches += lin_out[r * 5 + o] != ref_out(acc, rq, o);
+      mismatches += lin_out[r * 5 + o] != requant_out(acc, rq, o);
     }
   DPGA_CHECK_EQ(mismatches, 0);
   hash_bytes(out, sizeof out);
@@ -374,7 +371,7 @@ void test_conv1d_and_transpose() {
         if (i < 0 || i >= 16) continue;
         for (int32_t c = 0; c < 6; ++c) acc += (in[i * 6 + c] + 2) * w[(oc * 5 + j) * 6 + c];
       }
-      mismatches += out[t * 4 + oc] != ref_out(acc, rq, oc);
+      mismatches += out[t * 4 + oc] != requant_out(acc, rq, oc);
     }
   // Upsample1d = ConvTranspose1d(k 4, stride 2, pad 1): 16 -> 32. Reference gathers per output.
   conv_transpose1d_s8(in, -2, 16, 6, wt, bias, 32, 4, 4, 2, 1, rq, scratch, outt);
@@ -386,7 +383,7 @@ void test_conv1d_and_transpose() {
         if (num < 0 || (num & 1) != 0 || num / 2 >= 16) continue;
         for (int32_t c = 0; c < 6; ++c) acc += (in[(num / 2) * 6 + c] + 2) * wt[(oc * 4 + j) * 6 + c];
       }
-      mismatches += outt[t * 4 + oc] != ref_out(acc, rq, oc);
+      mismatches += outt[t * 4 + oc] != requant_out(acc, rq, oc);
     }
   DPGA_CHECK_EQ(mismatches, 0);
   hash_bytes(out, sizeof out);
@@ -419,7 +416,7 @@ void test_conv_transpose_c4() {
           if (num < 0 || num % u.stride != 0 || num / u.stride >= 5) continue;
           for (int32_t c = 0; c < 8; ++c) acc += (in[(num / u.stride) * 8 + c] - 3) * w[(oc * u.k + j) * 8 + c];
         }
-        mismatches += out[t * 5 + oc] != ref_out(acc, rq, oc);
+        mismatches += out[t * 5 + oc] != requant_out(acc, rq, oc);
       }
     hash_bytes(out, static_cast<size_t>(out_len * 5));
   }
@@ -474,7 +471,7 @@ void test_conv1d_int16_paths() {
         if (i < 0 || i >= 16) continue;
         for (int32_t c = 0; c < 6; ++c) acc += (x8[i * 6 + c] - 3) * w2[(oc * 5 + j) * 6 + c];
       }
-      mismatches += out16[t * 5 + oc] != ref_out(acc, rq16, oc);
+      mismatches += out16[t * 5 + oc] != requant_out(acc, rq16, oc);
     }
   DPGA_CHECK_EQ(mismatches, 0);
   // requantize64 known answers: m = 2^30 (0.5 -> m16 = 2^14), shift 0: x * 2^14 / 2^15.
@@ -501,7 +498,7 @@ void test_linear_matmul() {
     for (int32_t o = 0; o < 24; ++o) {
       int32_t acc = bias[o];
       for (int32_t i = 0; i < 40; ++i) acc += (in[r * 40 + i] - 11) * w[o * 40 + i];
-      mismatches += out[r * 24 + o] != ref_out(acc, rq, o);
+      mismatches += out[r * 24 + o] != requant_out(acc, rq, o);
     }
   const Requant rq1{g_m, g_s, 0, -3, -128, 127};  // per tensor
   matmul_s8(in, 4, b, -9, 3, 5, 40, rq1, mm);
@@ -509,7 +506,7 @@ void test_linear_matmul() {
     for (int32_t j = 0; j < 5; ++j) {
       int32_t acc = 0;
       for (int32_t t = 0; t < 40; ++t) acc += (in[i * 40 + t] - 4) * (b[j * 40 + t] + 9);
-      mismatches += mm[i * 5 + j] != ref_out(acc, rq1, 0);
+      mismatches += mm[i * 5 + j] != requant_out(acc, rq1, 0);
     }
   DPGA_CHECK_EQ(mismatches, 0);
   hash_bytes(out, sizeof out);
@@ -729,37 +726,6 @@ void test_norms() {
   hash_bytes(out16, sizeof out16);
 }
 
-// Naive group norm from the formula in norm.cpp's header (int64 throughout, fx primitives).
-int32_t group_norm_mismatches(const int8_t* in, int32_t len, int32_t channels, const NormParams& p, const Requant& rq,
-                              const int8_t* out) {
-  const int32_t per_group = channels / p.groups;
-  const int64_t n = int64_t{len} * per_group;
-  int32_t mismatches = 0;
-  for (int32_t g = 0; g < p.groups; ++g) {
-    int64_t s1 = 0, s2 = 0;
-    for (int32_t t = 0; t < len; ++t)
-      for (int32_t c = g * per_group; c < (g + 1) * per_group; ++c) {
-        const int64_t v = in[t * channels + c] - p.in_zero_point;
-        s1 += v;
-        s2 += v * v;
-      }
-    int64_t var = n * s2 - s1 * s1 + p.epsilon_n2;
-    if (var < 1) var = 1;
-    int q = 0;
-    while (q < 30 && (static_cast<uint64_t>(var) << (2 * q + 2)) < (uint64_t{1} << 62)) ++q;
-    const uint64_t r = fx::isqrt_u64(static_cast<uint64_t>(var) << (2 * q));
-    const int64_t inv = static_cast<int64_t>(((uint64_t{1} << (30 + q)) + r / 2) / r);
-    for (int32_t t = 0; t < len; ++t)
-      for (int32_t c = g * per_group; c < (g + 1) * per_group; ++c) {
-        const int64_t centred = n * (in[t * channels + c] - p.in_zero_point) - s1;
-        const int32_t z = fx::saturate_to_int16(fx::saturate_to_int32(fx::rounding_divide_by_pot64(centred * inv, 19)));
-        const int32_t acc = fx::saturate_to_int32(int64_t{z} * p.gamma[c] + p.beta[c]);
-        mismatches += out[t * channels + c] != ref_out(acc, rq, c);
-      }
-  }
-  return mismatches;
-}
-
 // Group norm against the naive form: the narrow (int32 product) path with z saturating (one
 // group of 480 values around an outlier: |z| > 16), large gamma and beta (z gamma + beta
 // saturates), a constant group (variance = epsilon = 0), and a zero point outside the narrow
@@ -777,14 +743,14 @@ void test_group_norm_paths() {
         for (int32_t c = 0; c < 4; ++c) in[t * 12 + c] = 9;  // constant first group
     for (int32_t c = 0; c < 12; ++c) {
       gamma[c] = static_cast<int16_t>(variant == 1 ? 32767 - c : (c * 3001) % 4096 - 2048);
-      beta[c] = variant == 1 ? 2147000000 - c * 400000000 : c * 1000 - 6000;
+      beta[c] = variant == 1 ? static_cast<int32_t>(2147000000 - int64_t{c % 6} * 800000000) : c * 1000 - 6000;
       g_m[c] = static_cast<int32_t>(0x40000000u | (philox_block(71, static_cast<uint64_t>(c), 1).v[0] >> 2));
       g_s[c] = variant == 1 ? -26 : -12;
     }
     const NormParams p{variant == 3 ? 300 : 2, variant == 0 ? 1 : 3, variant == 2 ? 0 : 5000, gamma, beta};
     const Requant rq{g_m, g_s, 1, -2, -128, 127};
     group_norm_s8(in, 40, 12, p, rq, out);
-    mismatches += group_norm_mismatches(in, 40, 12, p, rq, out);
+    mismatches += naive::group_norm_mismatches(in, 40, 12, p, rq, out);
     hash_bytes(out, sizeof out);
   }
   DPGA_CHECK_EQ(mismatches, 0);
@@ -948,7 +914,7 @@ void test_graph_ops() {
   hash_bytes(act, sizeof act);
 }
 
-constexpr uint32_t kKernelsHash = 0x5a6d3f51u;  // x86-64
+constexpr uint32_t kKernelsHash = 0x9b88fadau;  // x86-64
 
 }  // namespace
 

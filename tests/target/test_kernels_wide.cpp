@@ -6,6 +6,7 @@
 #include "dpga_shared/fixed_point.h"
 #include "dpga_shared/philox.h"
 #include "harness.h"
+#include "naive_norm.h"
 #include "../../target/src/kernels/wide.h"
 
 using namespace dpga;
@@ -84,11 +85,13 @@ void test_tables() {
   hash_bytes(out16, 512);
 }
 
+// film_s16_s8 and film_s16_s16 against y = requantize(sat32(Sc h + Bc), mult, shift) (+ zp), clamped.
 void test_film() {
   constexpr int32_t kLen = 9, kCh = 13;
   static int16_t h[kLen * kCh], sc[kCh];
   static int32_t bias[kCh];
   static int8_t out[kLen * kCh];
+  static int16_t out16[kLen * kCh];
   fill_s16(h, kLen * kCh, 5);
   for (int32_t c = 0; c < kCh; ++c) {
     sc[c] = static_cast<int16_t>(draw(6, uint32_t(c), -32768, 32767));
@@ -101,13 +104,16 @@ void test_film() {
   int32_t bad = 0;
   for (int32_t k = 0; k < 3; ++k) {
     film_s16_s8(h, kLen, kCh, sc, bias, mults[k], shifts[k], zps[k], out);
+    film_s16_s16(h, kLen, kCh, sc, bias, mults[k], shifts[k], out16);  // no zero point (symmetric)
     for (int32_t t = 0; t < kLen; ++t)
       for (int32_t c = 0; c < kCh; ++c) {
         const int32_t pre = fx::saturate_to_int32(int64_t{sc[c]} * h[t * kCh + c] + bias[c]);
-        const int64_t v = int64_t{fx::requantize(pre, mults[k], shifts[k])} + zps[k];
-        bad += out[t * kCh + c] != clamp64(fx::saturate_to_int32(v), -128, 127);
+        const int32_t scaled = fx::requantize(pre, mults[k], shifts[k]);
+        bad += out[t * kCh + c] != clamp64(fx::saturate_to_int32(int64_t{scaled} + zps[k]), -128, 127);
+        bad += out16[t * kCh + c] != clamp64(scaled, -32768, 32767);
       }
     hash_bytes(out, sizeof out);
+    hash_bytes(out16, sizeof out16);
   }
   DPGA_CHECK_EQ(bad, 0);
 }
@@ -213,7 +219,89 @@ void test_conv1d_s16_s16() {
   }
 }
 
-constexpr uint32_t kWideHash = 0xceb40758u;  // x86-64, aarch64, armhf, Cortex-M (the same bytes)
+// group_norm_s16 against the formula (naive_norm.h): tight groups around an outlier (|z| > 16
+// saturates), gamma and beta that saturate z gamma + beta, a constant group with epsilon 0, a
+// fused activation range (the general loop), a zero point (the int64 form: the narrow one needs
+// zp = 0), inputs over the whole range; then the narrow bound itself: n = 2^15 - 1 with every
+// value at one end and one at the other (|n x - S1| just below 2^31), and n = 2^15 (int64 form).
+void test_group_norm_s16() {
+  static int16_t in[65536], out[65536], gamma[217];
+  static int32_t beta[217], mult[217], shift[217];
+  int32_t bad = 0;
+  for (int32_t variant = 0; variant < 6; ++variant) {
+    constexpr int32_t kLen = 40, kCh = 12;
+    if (variant == 5) {
+      fill_s16(in, kLen * kCh, 20);
+    } else {
+      for (int32_t i = 0; i < kLen * kCh; ++i) in[i] = static_cast<int16_t>(draw(21 + uint32_t(variant), uint32_t(i), -300, 300));
+      in[5] = 32767;
+    }
+    if (variant == 2)
+      for (int32_t t = 0; t < kLen; ++t)
+        for (int32_t c = 0; c < 4; ++c) in[t * kCh + c] = 9;
+    for (int32_t c = 0; c < kCh; ++c) {
+      gamma[c] = static_cast<int16_t>(variant == 1 ? 32767 - c : (c * 3001) % 4096 - 2048);
+      beta[c] = variant == 1 ? static_cast<int32_t>(2147000000 - int64_t{c % 6} * 800000000) : c * 1000 - 6000;
+      mult[c] = static_cast<int32_t>(0x40000000u | static_cast<uint32_t>(draw(27, uint32_t(c), 0, 0x3FFFFFFF)));
+      shift[c] = variant == 1 ? -26 : -draw(28, uint32_t(c), 2, 12);
+    }
+    const NormParams p{variant == 4 ? 3 : 0, variant == 0 ? 1 : 3, variant == 2 ? 0 : 5000, gamma, beta};
+    const Requant rq{mult, shift, 1, variant == 3 ? -7 : 0, variant == 3 ? -20000 : -32768, variant == 3 ? 25000 : 32767};
+    group_norm_s16(in, kLen, kCh, p, rq, out);
+    bad += naive::group_norm_mismatches(in, kLen, kCh, p, rq, out);
+    hash_bytes(out, kLen * kCh * 2);
+  }
+  for (int32_t c = 0; c < 217; ++c) {
+    gamma[c] = static_cast<int16_t>(draw(29, uint32_t(c), -32768, 32767));
+    beta[c] = draw(30, uint32_t(c), -(1 << 20), 1 << 20);
+    mult[c] = static_cast<int32_t>(0x40000000u | static_cast<uint32_t>(draw(31, uint32_t(c), 0, 0x3FFFFFFF)));
+    shift[c] = -draw(32, uint32_t(c), 10, 16);
+  }
+  const Requant rq{mult, shift, 1, 0, -32768, 32767};
+  for (int32_t end = 0; end < 2; ++end) {  // 151 x 217 = 32767 values, one group
+    for (int32_t i = 0; i < 151 * 217; ++i) in[i] = static_cast<int16_t>(end == 0 ? -32768 : 32767);
+    in[217 * 75 + 100] = static_cast<int16_t>(end == 0 ? 32767 : -32768);
+    const NormParams p{0, 1, 0, gamma, beta};
+    group_norm_s16(in, 151, 217, p, rq, out);
+    bad += naive::group_norm_mismatches(in, 151, 217, p, rq, out);
+    hash_bytes(out, 151 * 217 * 2);
+  }
+  fill_s16(in, 1024 * 64, 33);  // 2 groups of 1024 x 32 = 2^15 values
+  const NormParams p{0, 2, 1 << 20, gamma, beta};
+  group_norm_s16(in, 1024, 64, p, rq, out);
+  bad += naive::group_norm_mismatches(in, 1024, 64, p, rq, out);
+  hash_bytes(out, 1024 * 64 * 2);
+  DPGA_CHECK_EQ(bad, 0);
+}
+
+// concat_s16 against out[t] = (sat16(requantize(a[t][c], m_a, s_a)) for c < ca, then b's):
+// identity scales, a shrinking and a growing one (which saturates), a left shift, uneven widths.
+void test_concat_s16() {
+  constexpr int32_t kLen = 13;
+  static int16_t a[kLen * 19], b[kLen * 19], out[kLen * 38];
+  fill_s16(a, kLen * 19, 34);
+  fill_s16(b, kLen * 19, 35);
+  struct Case { int32_t m_a, s_a, ca, m_b, s_b, cb; };
+  const Case cases[] = {{1 << 30, 1, 16, 1 << 30, 1, 16},
+                        {1518500250, 0, 19, 2147483647, 1, 3},
+                        {1200000000, 3, 1, 1073741825, -5, 19},
+                        {2147483647, -31, 7, 1431655765, 2, 8}};
+  int32_t bad = 0;
+  for (const Case& k : cases) {
+    concat_s16(a, k.m_a, k.s_a, k.ca, b, k.m_b, k.s_b, k.cb, kLen, out);
+    const int32_t c_out = k.ca + k.cb;
+    for (int32_t t = 0; t < kLen; ++t) {
+      for (int32_t c = 0; c < k.ca; ++c)
+        bad += out[t * c_out + c] != clamp64(fx::requantize(a[t * k.ca + c], k.m_a, k.s_a), -32768, 32767);
+      for (int32_t c = 0; c < k.cb; ++c)
+        bad += out[t * c_out + k.ca + c] != clamp64(fx::requantize(b[t * k.cb + c], k.m_b, k.s_b), -32768, 32767);
+    }
+    hash_bytes(out, static_cast<size_t>(kLen * c_out) * 2);
+  }
+  DPGA_CHECK_EQ(bad, 0);
+}
+
+constexpr uint32_t kWideHash = 0xaafee389u;  // x86-64, aarch64, armhf, Cortex-M (the same bytes)
 
 }  // namespace
 
@@ -223,5 +311,7 @@ int main(int argc, char** argv) {
   test_add();
   test_add_s16_s16();
   test_conv1d_s16_s16();
+  test_group_norm_s16();
+  test_concat_s16();
   return harness::finish_with_hash(argc, argv, "kernels_wide", harness::output_hash(), kWideHash, "kernels_wide_hash");
 }
