@@ -477,11 +477,14 @@ LogRow Trainer::step() {
   return r;
 }
 
-void Trainer::write_outputs(bool final) {
-  if (opt_.run_dir.empty()) return;
-  save(opt_.run_dir + "/last.ckpt");
-  if (final) save(opt_.run_dir + "/final.ckpt");
-  if (!history_.empty())
+void Trainer::write_outputs(bool last, bool final, bool keep) {
+  if (opt_.run_dir.empty() || !(last || final || keep)) return;
+  // One snapshot for every file of this step (the weights and optimizer state copied once).
+  const Checkpoint ckpt = make_checkpoint();
+  if (last || final) save_checkpoint(opt_.run_dir + "/last.ckpt", ckpt);
+  if (final) save_checkpoint(opt_.run_dir + "/final.ckpt", ckpt);
+  if (keep) save_checkpoint(opt_.run_dir + "/step" + std::to_string(step_) + ".ckpt", ckpt);
+  if ((last || final) && !history_.empty())
     write_loss_png(opt_.run_dir + "/loss.png", history_, cfg_.name + " / " + variant_name(model_.variant()));
 }
 
@@ -506,6 +509,7 @@ void Trainer::run() {
   const int64_t first = step_;
   Progress bar("train", opt_.steps - first, opt_.progress);
   const int val_every = opt_.val_every > 0 ? opt_.val_every : opt_.checkpoint_every;
+  bool keep_final = false;  // whether the step just run is one of keep_every's multiples
   while (step_ < opt_.steps) {
     LogRow r = step();
     if (val_ && val_->num_samples() > 0 && (step_ % val_every == 0 || step_ == opt_.steps)) {
@@ -515,9 +519,8 @@ void Trainer::run() {
     r.wall_s = wall_offset_ + std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     history_.push_back(r);
     append_log(r);
-    if (step_ % opt_.checkpoint_every == 0 && step_ < opt_.steps) write_outputs(false);
-    if (opt_.keep_every > 0 && step_ % opt_.keep_every == 0 && !opt_.run_dir.empty())
-      save(opt_.run_dir + "/step" + std::to_string(step_) + ".ckpt");
+    keep_final = opt_.keep_every > 0 && step_ % opt_.keep_every == 0;
+    if (step_ < opt_.steps) write_outputs(step_ % opt_.checkpoint_every == 0, false, keep_final);
     if (opt_.kill_after > 0 && step_ == opt_.kill_after) std::raise(SIGKILL);
     if (opt_.stop_at > 0 && step_ == opt_.stop_at) return;
     char msg[160];
@@ -526,7 +529,7 @@ void Trainer::run() {
                   r.diff, r.kp, r.feat, r.lr);
     bar.update(step_ - first, msg);
   }
-  write_outputs(true);
+  write_outputs(true, true, keep_final && step_ == opt_.steps);  // the last step's kept copy too
   bar.finish();
 }
 

@@ -152,7 +152,8 @@ class Trainer {
  private:
   void open_log(bool truncate_to_history);
   void append_log(const LogRow& r);
-  void write_outputs(bool final);
+  // last.ckpt (+ loss.png) when `last`, final.ckpt too when `final`, stepN.ckpt when `keep`.
+  void write_outputs(bool last, bool final, bool keep);
 
   Model& model_;
   const TrainingData& train_;

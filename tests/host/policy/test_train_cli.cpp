@@ -172,6 +172,14 @@ TEST_F(TrainCli, KeepEveryKeepsTheIntermediateCheckpoints) {
   const auto stopped = policy::load_checkpoint(dir_ + "/kill4/last.ckpt");
   ASSERT_EQ(kept.tensors.size(), stopped.tensors.size());
   for (size_t i = 0; i < kept.tensors.size(); ++i) EXPECT_EQ(kept.tensors[i].data, stopped.tensors[i].data) << kept.tensors[i].name;
+  // A multiple at the last step: its kept copy is the final checkpoint.
+  ASSERT_EQ(run(train("keep5", "--keep-every 5")).exit_code(), 0);
+  const auto at10 = policy::load_checkpoint(dir_ + "/keep5/step10.ckpt");
+  const auto final10 = policy::load_checkpoint(dir_ + "/keep5/final.ckpt");
+  EXPECT_EQ(at10.meta.at("step"), 10);
+  EXPECT_EQ(policy::load_checkpoint(dir_ + "/keep5/step5.ckpt").meta.at("step"), 5);
+  ASSERT_EQ(at10.tensors.size(), final10.tensors.size());
+  for (size_t i = 0; i < at10.tensors.size(); ++i) EXPECT_EQ(at10.tensors[i].data, final10.tensors[i].data) << at10.tensors[i].name;
   expect_one_line_error(run(train("keep_bad", "--keep-every -1")), "--keep-every must be >= 0");
 }
 
