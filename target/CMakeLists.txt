@@ -18,7 +18,7 @@ else()
   if(CMAKE_SYSTEM_NAME STREQUAL "Generic")
     target_compile_options(dpga_target PRIVATE -fstack-usage)
     # Flash: the blob loader / validator and the status names run once per model_init, not per
-    # step, so on the board they are built for size (docs/target.md §3).
+    # step, so on the board they are built for size (docs/target.md §4).
     set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/src/model.cpp ${CMAKE_CURRENT_SOURCE_DIR}/src/status.cpp
                                 ${CMAKE_CURRENT_SOURCE_DIR}/src/unet1d.cpp ${CMAKE_CURRENT_SOURCE_DIR}/src/global_encoder.cpp ${CMAKE_CURRENT_SOURCE_DIR}/src/markers.cpp
                                 PROPERTIES COMPILE_OPTIONS -Os)

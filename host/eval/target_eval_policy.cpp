@@ -58,8 +58,14 @@ class TargetEvalPolicy : public EvalPolicy {
     std::memcpy(task, blob_.p + fmt::off::kTaskName, fmt::kTaskNameBytes);
     info_.task = task;
     if (info_.task == "random") info_.task = "";
-    static const char* kNames[] = {"front", "left", "right", "cam3"};  // blob stores no names
-    for (int c = 0; c < d.cameras; ++c) info_.cameras.push_back(kNames[c]);
+    // The cameras the model was quantized for (header, docs/model-format.md); a blob without
+    // names (random test models) takes front/left/right in order.
+    static const char* kNames[] = {"front", "left", "right", "cam3"};
+    for (int c = 0; c < d.cameras; ++c) {
+      char name[17] = {};
+      std::memcpy(name, blob_.p + fmt::off::kCameraNames + 16 * c, 16);
+      info_.cameras.push_back(name[0] != 0 ? name : kNames[c]);
+    }
     info_.width = d.image_width;
     info_.height = d.image_height;
     info_.keypoints = d.keypoints;

@@ -29,7 +29,7 @@ if(TARGET target_test_golden)
                               OBJECT_DEPENDS "${DPGA_GOLDEN_MODEL};${DPGA_GOLDEN_VECTORS}")
 endif()
 
-# The same replay for the dp family (format version 2): a tiny random-init dp and mop-point model
+# The same replay for the dp family (format version 3): a tiny random-init dp and mop-point model
 # with golden vectors on synthetic frames (tests/golden/README.md, "dp family"), and the tiny dp
 # with the int16 U-Net (format version 4).
 foreach(_v dp mop_point dp_s16)
@@ -69,4 +69,10 @@ if(DPGA_PORT STREQUAL "cortex-m" AND TARGET dpga_bench_firmware)
   add_test(NAME target_flash_budget COMMAND ${CMAKE_COMMAND} -DSIZE=${DPGA_ARM_SIZE}
     -DELF=$<TARGET_FILE:dpga_bench_firmware> -DLIMIT=2097152 -P ${CMAKE_CURRENT_SOURCE_DIR}/flash_budget.cmake)
   set_tests_properties(target_flash_budget PROPERTIES TIMEOUT 60 LABELS "target")
+  # The example firmware (what a user starts from) bundles the shipped model too.
+  if(TARGET dpga_example_firmware)
+    add_test(NAME target_flash_budget_example COMMAND ${CMAKE_COMMAND} -DSIZE=${DPGA_ARM_SIZE}
+      -DELF=$<TARGET_FILE:dpga_example_firmware> -DLIMIT=2097152 -P ${CMAKE_CURRENT_SOURCE_DIR}/flash_budget.cmake)
+    set_tests_properties(target_flash_budget_example PROPERTIES TIMEOUT 60 LABELS "target")
+  endif()
 endif()

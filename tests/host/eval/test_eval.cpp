@@ -14,6 +14,7 @@
 #include "eval/eval_policy.h"
 #include "eval/report.h"
 #include "eval/rollout.h"
+#include "quant/model_blob.h"
 #include "sim/env.h"
 #include "util/error.h"
 
@@ -551,6 +552,13 @@ TEST_F(EvalCli, TargetLibraryInTheLoopReproducible) {
   EXPECT_NE(test::read_text(dir_ + "/tq_a/rollouts.csv").find(",target,default,,ring,"), std::string::npos);
   EXPECT_EQ(without_wall_column(test::read_text(dir_ + "/tq_a/rollouts.csv")),
             without_wall_column(test::read_text(dir_ + "/tq_b/rollouts.csv")));
+  // The cameras rendered are the ones named in the blob: the same model renamed to "left" renders
+  // the left camera.
+  EXPECT_EQ(eval::load_target_policy(dir_ + "/m.dpga")->info().cameras, std::vector<std::string>{"front"});
+  quant::QuantizedModel renamed = quant::read_blob_file(dir_ + "/m.dpga");
+  renamed.camera_names[0] = "left";
+  quant::write_blob_file(dir_ + "/m_left.dpga", renamed);
+  EXPECT_EQ(eval::load_target_policy(dir_ + "/m_left.dpga")->info().cameras, std::vector<std::string>{"left"});
   // The blob stores its task: evaluating it on another task is refused.
   expect_one_error_line(run("eval --policy " + dir_ + "/m.dpga --task cable --rollouts 1 --quiet"),
                         "is a model for task 'ring'");
@@ -565,7 +573,7 @@ TEST_F(EvalCli, TargetLibraryInTheLoopReproducible) {
 }
 
 // The dp family through the target library: a tiny dp and mop-point run quantized to .dpga
-// (format version 2) and evaluated in the loop; dp takes no correction, mop-point's oracle
+// (format version 3) and evaluated in the loop; dp takes no correction, mop-point's oracle
 // correction is the prompt the target tracks and draws as markers. Reproducible like DP-GA.
 TEST_F(EvalCli, DpAndMopPointThroughTheTargetLibrary) {
   for (const std::string v : {"dp", "mop-point"}) {
