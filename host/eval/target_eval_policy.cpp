@@ -58,13 +58,21 @@ class TargetEvalPolicy : public EvalPolicy {
     std::memcpy(task, blob_.p + fmt::off::kTaskName, fmt::kTaskNameBytes);
     info_.task = task;
     if (info_.task == "random") info_.task = "";
-    // The cameras the model was quantized for (header, docs/model-format.md); a blob without
-    // names (random test models) takes front/left/right in order.
+    // The cameras the model was quantized for (header, docs/model-format.md); a blob without any
+    // names (random test models) takes front/left/right in order, a partly named one is refused.
     static const char* kNames[] = {"front", "left", "right", "cam3"};
+    int named = 0;
     for (int c = 0; c < d.cameras; ++c) {
       char name[17] = {};
       std::memcpy(name, blob_.p + fmt::off::kCameraNames + 16 * c, 16);
-      info_.cameras.push_back(name[0] != 0 ? name : kNames[c]);
+      info_.cameras.push_back(name);
+      named += name[0] != 0;
+    }
+    for (int c = 0; c < d.cameras && named == 0; ++c) info_.cameras[c] = kNames[c];
+    for (int c = 0; c < d.cameras; ++c) {
+      require(!info_.cameras[c].empty(), path + ": camera " + std::to_string(c) + " has no name in the model header");
+      for (int e = 0; e < c; ++e)
+        require(info_.cameras[e] != info_.cameras[c], path + ": camera '" + info_.cameras[c] + "' named twice in the model header");
     }
     info_.width = d.image_width;
     info_.height = d.image_height;

@@ -152,7 +152,8 @@ class Trainer {
  private:
   void open_log(bool truncate_to_history);
   void append_log(const LogRow& r);
-  // last.ckpt (+ loss.png) when `last`, final.ckpt too when `final`, stepN.ckpt when `keep`.
+  // last.ckpt (+ loss.png) when `last` or `final`, final.ckpt too when `final`, stepN.ckpt when
+  // `keep`: one snapshot of the state for all of them.
   void write_outputs(bool last, bool final, bool keep);
 
   Model& model_;

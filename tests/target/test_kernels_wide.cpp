@@ -223,10 +223,11 @@ void test_conv1d_s16_s16() {
 // saturates), gamma and beta that saturate z gamma + beta, a constant group with epsilon 0, a
 // fused activation range (the general loop), a zero point (the int64 form: the narrow one needs
 // zp = 0), inputs over the whole range; then the narrow bound itself: n = 2^15 - 1 with every
-// value at one end and one at the other (|n x - S1| just below 2^31), and n = 2^15 (int64 form).
+// value at one end and one at the other (|n x - S1| just below 2^31), and n = 2^15 (int64 form);
+// the Arm sums' bound n = 2^16 - 1, n = 2^16, and a zero point of -32768.
 void test_group_norm_s16() {
-  static int16_t in[65536], out[65536], gamma[217];
-  static int32_t beta[217], mult[217], shift[217];
+  static int16_t in[65536], out[65536], gamma[256];
+  static int32_t beta[256], mult[256], shift[256];
   int32_t bad = 0;
   for (int32_t variant = 0; variant < 6; ++variant) {
     constexpr int32_t kLen = 40, kCh = 12;
@@ -251,7 +252,7 @@ void test_group_norm_s16() {
     bad += naive::group_norm_mismatches(in, kLen, kCh, p, rq, out);
     hash_bytes(out, kLen * kCh * 2);
   }
-  for (int32_t c = 0; c < 217; ++c) {
+  for (int32_t c = 0; c < 256; ++c) {
     gamma[c] = static_cast<int16_t>(draw(29, uint32_t(c), -32768, 32767));
     beta[c] = draw(30, uint32_t(c), -(1 << 20), 1 << 20);
     mult[c] = static_cast<int32_t>(0x40000000u | static_cast<uint32_t>(draw(31, uint32_t(c), 0, 0x3FFFFFFF)));
@@ -271,6 +272,22 @@ void test_group_norm_s16() {
   group_norm_s16(in, 1024, 64, p, rq, out);
   bad += naive::group_norm_mismatches(in, 1024, 64, p, rq, out);
   hash_bytes(out, 1024 * 64 * 2);
+  // The Arm sums' own bound: n = 2^16 - 1 (257 x 255) at the ends of the range (S1 about -2^31
+  // in int32), then n = 2^16 (the scalar int64 sums, the largest n allowed).
+  for (int32_t i = 0; i < 257 * 255; ++i) in[i] = -32768;
+  in[255 * 128 + 7] = 32767;
+  group_norm_s16(in, 257, 255, NormParams{0, 1, 0, gamma, beta}, rq, out);
+  bad += naive::group_norm_mismatches(in, 257, 255, NormParams{0, 1, 0, gamma, beta}, rq, out);
+  hash_bytes(out, 257 * 255 * 2);
+  fill_s16(in, 256 * 256, 36);
+  group_norm_s16(in, 256, 256, NormParams{0, 1, 7, gamma, beta}, rq, out);
+  bad += naive::group_norm_mismatches(in, 256, 256, NormParams{0, 1, 7, gamma, beta}, rq, out);
+  hash_bytes(out, 256 * 256 * 2);
+  // A zero point at the end of the range (x - zp up to 65535: int64 squares).
+  fill_s16(in, 40 * 12, 37);
+  group_norm_s16(in, 40, 12, NormParams{-32768, 3, 5000, gamma, beta}, rq, out);
+  bad += naive::group_norm_mismatches(in, 40, 12, NormParams{-32768, 3, 5000, gamma, beta}, rq, out);
+  hash_bytes(out, 40 * 12 * 2);
   DPGA_CHECK_EQ(bad, 0);
 }
 
@@ -301,7 +318,7 @@ void test_concat_s16() {
   DPGA_CHECK_EQ(bad, 0);
 }
 
-constexpr uint32_t kWideHash = 0xaafee389u;  // x86-64, aarch64, armhf, Cortex-M (the same bytes)
+constexpr uint32_t kWideHash = 0x07a2028bu;  // x86-64, aarch64, armhf, Cortex-M (the same bytes)
 
 }  // namespace
 

@@ -11,15 +11,7 @@ void lut_s8(const int8_t* in, int32_t count, const int8_t* table256, int8_t* out
   for (int32_t i = 0; i < count; ++i) out[i] = centre[in[i]];
 }
 
-void lut_s16(const int16_t* in, int32_t count, const int16_t* table513, int16_t* out) {
-  for (int32_t i = 0; i < count; ++i) {
-    const int32_t u = in[i] + 32768;
-    const int32_t idx = u >> 7, frac = u & 127;
-    const int32_t base = table513[idx];
-    const int32_t v = base + fx::rounding_divide_by_pot((table513[idx + 1] - base) * frac, 7);
-    out[i] = fx::saturate_to_int16(v);
-  }
-}
+// lut_s16: kernels/wide.cpp, with the other int16-activation tables.
 
 void softmax_s8_s16(const int8_t* in, int32_t rows, int32_t cols, const uint16_t* exp_table256, int16_t* out) {
   for (int32_t r = 0; r < rows; ++r) {

@@ -148,7 +148,7 @@ inline GroupStats group_stats(const In* in, int32_t len, int32_t channels, int32
       for (int32_t c = c0; c < c0 + per_group; ++c) {
         const int32_t v = in[t * channels + c] - zp;
         s1 += v;
-        s2 += v * v;
+        s2 += int64_t{v} * v;  // int16 input with a zero point: |v| up to 65535
       }
   }
   int64_t var_n2 = n * s2 - s1 * s1 + epsilon_n2;

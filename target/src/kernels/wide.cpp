@@ -12,12 +12,15 @@ namespace dpga {
 namespace kernels {
 namespace {
 
-// t[i] + round_half_away((t[i+1] - t[i]) f / 128) at u = x + 32768 (lut_s16's interpolation).
+// t[i] + round_half_away((t[i+1] - t[i]) f / 128) at u = x + 32768 = 128 i + f (lut_s16's
+// definition), addressed from the table's middle: u and x differ by 2^15, a multiple of 128, so
+// i - 256 = x >> 7 and f = x & 127. |d f| < 2^23, so the rounding is (p + 64 - [p < 0]) >> 7 (the
+// identity of requant_internal.h's rescale_fast). The result lies between t[i] and t[i+1]: int16.
 inline int32_t interpolate513(const int16_t* table, int32_t x) {
-  const int32_t u = x + 32768;
-  const int32_t idx = u >> 7, frac = u & 127;
-  const int32_t base = table[idx];
-  return base + fx::rounding_divide_by_pot((table[idx + 1] - base) * frac, 7);
+  const int16_t* t = table + 256 + (x >> 7);
+  const int32_t base = t[0];
+  const int32_t p = (t[1] - base) * (x & 127);
+  return base + ((p + 64 + (p >> 31)) >> 7);
 }
 
 inline int32_t sat_add32(int32_t a, int32_t b) {
@@ -33,6 +36,10 @@ inline int8_t out8(int32_t requantized, int32_t zp) {
 }
 
 }  // namespace
+
+void lut_s16(const int16_t* in, int32_t count, const int16_t* table513, int16_t* out) {
+  for (int32_t i = 0; i < count; ++i) out[i] = static_cast<int16_t>(interpolate513(table513, in[i]));
+}
 
 void lut_s16_s8(const int16_t* in, int32_t count, const int16_t* table513, int8_t* out) {
   for (int32_t i = 0; i < count; ++i) out[i] = fx::saturate_to_int8(interpolate513(table513, in[i]));

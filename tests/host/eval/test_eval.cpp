@@ -552,8 +552,8 @@ TEST_F(EvalCli, TargetLibraryInTheLoopReproducible) {
   EXPECT_NE(test::read_text(dir_ + "/tq_a/rollouts.csv").find(",target,default,,ring,"), std::string::npos);
   EXPECT_EQ(without_wall_column(test::read_text(dir_ + "/tq_a/rollouts.csv")),
             without_wall_column(test::read_text(dir_ + "/tq_b/rollouts.csv")));
-  // The cameras rendered are the ones named in the blob: the same model renamed to "left" renders
-  // the left camera.
+  // The cameras are the ones named in the blob: the same model renamed to "left" names the left
+  // camera (the one the rollout then renders).
   EXPECT_EQ(eval::load_target_policy(dir_ + "/m.dpga")->info().cameras, std::vector<std::string>{"front"});
   quant::QuantizedModel renamed = quant::read_blob_file(dir_ + "/m.dpga");
   renamed.camera_names[0] = "left";
