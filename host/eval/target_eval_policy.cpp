@@ -54,19 +54,20 @@ class TargetEvalPolicy : public EvalPolicy {
     info_.path = path;
     info_.kind = "target";
     info_.variant = variant_of(d.variant);
-    char task[fmt::kTaskNameBytes + 1] = {};
-    std::memcpy(task, blob_.p + fmt::off::kTaskName, fmt::kTaskNameBytes);
-    info_.task = task;
+    // A NUL-padded name field of the header (at most `bytes` characters).
+    auto header_name = [this](uint32_t offset, size_t bytes) {
+      const char* f = reinterpret_cast<const char*>(blob_.p + offset);
+      return std::string(f, strnlen(f, bytes));
+    };
+    info_.task = header_name(fmt::off::kTaskName, fmt::kTaskNameBytes);
     if (info_.task == "random") info_.task = "";
     // The cameras the model was quantized for (header, docs/model-format.md); a blob without any
     // names (random test models) takes front/left/right in order, a partly named one is refused.
     static const char* kNames[] = {"front", "left", "right", "cam3"};
     int named = 0;
     for (int c = 0; c < d.cameras; ++c) {
-      char name[17] = {};
-      std::memcpy(name, blob_.p + fmt::off::kCameraNames + 16 * c, 16);
-      info_.cameras.push_back(name);
-      named += name[0] != 0;
+      info_.cameras.push_back(header_name(fmt::off::kCameraNames + 16 * c, 16));
+      named += !info_.cameras.back().empty();
     }
     for (int c = 0; c < d.cameras && named == 0; ++c) info_.cameras[c] = kNames[c];
     for (int c = 0; c < d.cameras; ++c) {

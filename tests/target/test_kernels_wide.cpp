@@ -229,6 +229,12 @@ void test_group_norm_s16() {
   static int16_t in[65536], out[65536], gamma[256];
   static int32_t beta[256], mult[256], shift[256];
   int32_t bad = 0;
+  // The kernel on in[len][channels], its mismatches against the formula, its output hashed.
+  auto check = [&](int32_t len, int32_t channels, const NormParams& p, const Requant& rq) {
+    group_norm_s16(in, len, channels, p, rq, out);
+    bad += naive::group_norm_mismatches(in, len, channels, p, rq, out);
+    hash_bytes(out, static_cast<size_t>(len * channels) * 2);
+  };
   for (int32_t variant = 0; variant < 6; ++variant) {
     constexpr int32_t kLen = 40, kCh = 12;
     if (variant == 5) {
@@ -248,9 +254,7 @@ void test_group_norm_s16() {
     }
     const NormParams p{variant == 4 ? 3 : 0, variant == 0 ? 1 : 3, variant == 2 ? 0 : 5000, gamma, beta};
     const Requant rq{mult, shift, 1, variant == 3 ? -7 : 0, variant == 3 ? -20000 : -32768, variant == 3 ? 25000 : 32767};
-    group_norm_s16(in, kLen, kCh, p, rq, out);
-    bad += naive::group_norm_mismatches(in, kLen, kCh, p, rq, out);
-    hash_bytes(out, kLen * kCh * 2);
+    check(kLen, kCh, p, rq);
   }
   for (int32_t c = 0; c < 256; ++c) {
     gamma[c] = static_cast<int16_t>(draw(29, uint32_t(c), -32768, 32767));
@@ -262,32 +266,20 @@ void test_group_norm_s16() {
   for (int32_t end = 0; end < 2; ++end) {  // 151 x 217 = 32767 values, one group
     for (int32_t i = 0; i < 151 * 217; ++i) in[i] = static_cast<int16_t>(end == 0 ? -32768 : 32767);
     in[217 * 75 + 100] = static_cast<int16_t>(end == 0 ? 32767 : -32768);
-    const NormParams p{0, 1, 0, gamma, beta};
-    group_norm_s16(in, 151, 217, p, rq, out);
-    bad += naive::group_norm_mismatches(in, 151, 217, p, rq, out);
-    hash_bytes(out, 151 * 217 * 2);
+    check(151, 217, NormParams{0, 1, 0, gamma, beta}, rq);
   }
   fill_s16(in, 1024 * 64, 33);  // 2 groups of 1024 x 32 = 2^15 values
-  const NormParams p{0, 2, 1 << 20, gamma, beta};
-  group_norm_s16(in, 1024, 64, p, rq, out);
-  bad += naive::group_norm_mismatches(in, 1024, 64, p, rq, out);
-  hash_bytes(out, 1024 * 64 * 2);
+  check(1024, 64, NormParams{0, 2, 1 << 20, gamma, beta}, rq);
   // The Arm sums' own bound: n = 2^16 - 1 (257 x 255) at the ends of the range (S1 about -2^31
   // in int32), then n = 2^16 (the scalar int64 sums, the largest n allowed).
   for (int32_t i = 0; i < 257 * 255; ++i) in[i] = -32768;
   in[255 * 128 + 7] = 32767;
-  group_norm_s16(in, 257, 255, NormParams{0, 1, 0, gamma, beta}, rq, out);
-  bad += naive::group_norm_mismatches(in, 257, 255, NormParams{0, 1, 0, gamma, beta}, rq, out);
-  hash_bytes(out, 257 * 255 * 2);
+  check(257, 255, NormParams{0, 1, 0, gamma, beta}, rq);
   fill_s16(in, 256 * 256, 36);
-  group_norm_s16(in, 256, 256, NormParams{0, 1, 7, gamma, beta}, rq, out);
-  bad += naive::group_norm_mismatches(in, 256, 256, NormParams{0, 1, 7, gamma, beta}, rq, out);
-  hash_bytes(out, 256 * 256 * 2);
+  check(256, 256, NormParams{0, 1, 7, gamma, beta}, rq);
   // A zero point at the end of the range (x - zp up to 65535: int64 squares).
   fill_s16(in, 40 * 12, 37);
-  group_norm_s16(in, 40, 12, NormParams{-32768, 3, 5000, gamma, beta}, rq, out);
-  bad += naive::group_norm_mismatches(in, 40, 12, NormParams{-32768, 3, 5000, gamma, beta}, rq, out);
-  hash_bytes(out, 40 * 12 * 2);
+  check(40, 12, NormParams{-32768, 3, 5000, gamma, beta}, rq);
   DPGA_CHECK_EQ(bad, 0);
 }
 

@@ -84,13 +84,12 @@ struct GroupStats {
 
 #if defined(DPGA_KERNELS_SIMD32)
 // An int16 group's sums with zp = 0 (len rows of `count` values from x, row stride `channels`),
-// two values per word through the dual 16-bit MACs: S1 by SMLAD in int32 (|S1| <= n 2^15 < 2^31
-// for n < 2^16), S2 by SMLALD in int64; the same integers as group_stats' scalar loop (exact sums
-// in any order). Only the int16 form has it: the int8 forms' SIMD sums cost ~600 B of flash for
-// 0.26 M instructions of the shipped model (session 13), which has instructions to spare and
-// little flash.
-inline void group_sums_simd(const int16_t* x, int32_t len, int32_t channels, int32_t count, int32_t* a1,
-                            int64_t* a2) {
+// two values per word through the dual 16-bit MACs: S1 by SMLAD in int32 (every partial sum below
+// n 2^15 < 2^31 for n < 2^16), S2 by SMLALD in int64; the same integers as group_stats' scalar
+// loop (exact sums in any order). The int8 forms keep their loop (docs/target.md §4: SIMD sums
+// there cost more flash than the shipped model can spare for what they save).
+inline void group_sums_simd(const int16_t* x, int32_t len, int32_t channels, int32_t count, int64_t* s1_out,
+                            int64_t* s2_out) {
   int32_t s1 = 0;
   int64_t s2 = 0;
   for (int32_t t = 0; t < len; ++t, x += channels) {
@@ -106,8 +105,8 @@ inline void group_sums_simd(const int16_t* x, int32_t len, int32_t channels, int
       s2 += int32_t{x[i]} * x[i];
     }
   }
-  *a1 = s1;
-  *a2 = s2;
+  *s1_out = s1;
+  *s2_out = s2;
 }
 #endif
 
@@ -117,15 +116,7 @@ inline GroupStats group_stats(const In* in, int32_t len, int32_t channels, int32
                        bool narrow, int64_t epsilon_n2) {
   const int64_t n = static_cast<int64_t>(len) * per_group;
   int64_t s1 = 0, s2 = 0;
-  // Which loop: the int32 sums of the narrow int8 form (14000 * 383^2 < 2^31), the dual-MAC
-  // sums of an int16 group with zp = 0 (Arm), else int64 sums of the values.
-  const bool narrow8 = sizeof(In) == 1 && narrow && n <= 14000;
-#if defined(DPGA_KERNELS_SIMD32)
-  const bool simd16 = sizeof(In) == 2 && zp == 0 && n < (int64_t{1} << 16);
-#else
-  const bool simd16 = false;
-#endif
-  if (narrow8) {
+  if (sizeof(In) == 1 && narrow && n <= 14000) {  // 14000 * 383^2 < 2^31: both sums exact in int32
     int32_t a1 = 0, a2 = 0;
     for (int32_t t = 0; t < len; ++t)
       for (int32_t c = c0; c < c0 + per_group; ++c) {
@@ -135,13 +126,9 @@ inline GroupStats group_stats(const In* in, int32_t len, int32_t channels, int32
       }
     s1 = a1;
     s2 = a2;
-  } else if (simd16) {
 #if defined(DPGA_KERNELS_SIMD32)
-    if constexpr (sizeof(In) == 2) {
-      int32_t a1 = 0;
-      group_sums_simd(in + c0, len, channels, per_group, &a1, &s2);
-      s1 = a1;
-    }
+  } else if (sizeof(In) == 2 && zp == 0 && n < (int64_t{1} << 16)) {
+    if constexpr (sizeof(In) == 2) group_sums_simd(in + c0, len, channels, per_group, &s1, &s2);
 #endif
   } else {
     for (int32_t t = 0; t < len; ++t)
