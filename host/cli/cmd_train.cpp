@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
 #include <filesystem>
 
@@ -23,11 +24,26 @@ struct TrainArgs {
   uint64_t seed = 0;
   int threads = 0, checkpoint_every = 0, val_every = 10, val_episodes = 0, val_interval = 0, keep_every = 0;
   bool resume = false, json = false, quiet = false;
-  int64_t kill_after = 0;
+  int64_t kill_after = 0, term_after = 0;
   double keypoint_noise = 0;
   CLI::Option *steps_opt = nullptr, *seed_opt = nullptr, *ckpt_opt = nullptr, *routing_opt = nullptr,
               *kp_noise_opt = nullptr;
 } args;
+
+// SIGINT / SIGTERM: the trainer finishes its step, writes last.ckpt and returns; the handler is
+// one-shot (SA_RESETHAND), so a second signal stops the process at once (the files are written
+// atomically either way).
+volatile std::sig_atomic_t stop_signal = 0;
+void on_stop_signal(int sig) { stop_signal = sig; }
+
+void install_stop_handlers() {
+  struct sigaction sa = {};
+  sa.sa_handler = on_stop_signal;
+  sigemptyset(&sa.sa_mask);
+  sa.sa_flags = SA_RESETHAND;
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+}
 
 void run_train() {
   namespace fs = std::filesystem;
@@ -110,6 +126,8 @@ void run_train() {
   opt.val_every = args.val_interval;
   opt.progress = !args.quiet;
   opt.kill_after = args.kill_after;
+  opt.term_after = args.term_after;
+  opt.interrupt = &stop_signal;
 
   auto model = Model::create(cfg, variant, cfg.train.seed);
   Trainer trainer(*model, train, val.get(), facts, opt);
@@ -121,7 +139,17 @@ void run_train() {
                  cfg.name.c_str(), variant_name(variant).c_str(), train.num_samples(), train_eps.size(), held.size(),
                  static_cast<int>(model->params().trainable_count()), args.resume ? "resuming at" : "starting at",
                  static_cast<long long>(first), cfg.train.steps);
+  install_stop_handlers();
   trainer.run();
+  if (trainer.interrupted()) {
+    const int sig = stop_signal;
+    std::fprintf(stderr, "dpga train: stopped by %s after step %lld of %d; %s/last.ckpt holds it: continue with --resume\n",
+                 sig == SIGINT ? "SIGINT" : "SIGTERM", static_cast<long long>(trainer.steps_done()), cfg.train.steps,
+                 args.out.c_str());
+    std::fflush(stderr);
+    std::raise(sig);  // the handler is reset: the process ends by the signal, as the caller expects
+    return;
+  }
 
   const auto& h = trainer.history();
   const LogRow& fin = h.back();
@@ -176,6 +204,7 @@ Command train_command("train", "train a policy variant on an annotated dataset (
   app.add_option("--keep-every", args.keep_every,
                  "also keep RUNDIR/stepN.ckpt at every multiple N of this (0 = none, default): intermediate models");
   app.add_option("--kill-after", args.kill_after, "testing aid: SIGKILL this process right after step N")->group("");
+  app.add_option("--term-after", args.term_after, "testing aid: SIGTERM this process right after step N")->group("");
   add_json_flag(app, args.json);
   app.callback(run_train);
 }, 300);

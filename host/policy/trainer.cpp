@@ -523,6 +523,12 @@ void Trainer::run() {
     if (step_ < opt_.steps) write_outputs(step_ % opt_.checkpoint_every == 0, false, keep_final);
     if (opt_.kill_after > 0 && step_ == opt_.kill_after) std::raise(SIGKILL);
     if (opt_.stop_at > 0 && step_ == opt_.stop_at) return;
+    if (opt_.term_after > 0 && step_ == opt_.term_after) std::raise(SIGTERM);
+    if (opt_.interrupt && *opt_.interrupt && step_ < opt_.steps) {
+      if (step_ % opt_.checkpoint_every != 0) write_outputs(true, false, false);  // else written above
+      interrupted_ = true;
+      return;
+    }
     char msg[160];
     const double rate = (step_ - first) / std::max(1e-9, r.wall_s - wall_offset_);
     std::snprintf(msg, sizeof msg, "%.2f steps/s  loss %.4f  diff %.4f  kp %.4f  feat %.4f  lr %.2e", rate, r.total,

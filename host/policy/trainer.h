@@ -16,6 +16,7 @@
 // (raw, training set: the constant baseline of offline evaluation), split, history (every
 // logged row, so a resumed run rewrites log.csv exactly as an uninterrupted run wrote it),
 // wall_s.
+#include <csignal>
 #include <cstdint>
 #include <cstdio>
 #include <functional>
@@ -107,6 +108,12 @@ struct TrainerOptions {
   // Return from run() right after this step, with no final checkpoint, as an interrupted run
   // would leave the run directory (tests; 0 = off).
   int64_t stop_at = 0;
+  // Checked after every step: once the flag it points at is non-zero (`dpga train`'s SIGINT /
+  // SIGTERM handler sets it), run() writes last.ckpt for the step just done and returns, so a
+  // stopped run loses no step (null = off).
+  const volatile std::sig_atomic_t* interrupt = nullptr;
+  // Test aid for the interruption test: the process sends itself SIGTERM right after this step.
+  int64_t term_after = 0;
 };
 
 // Facts about the data a run was trained on (stored in checkpoints, checked on resume).
@@ -138,6 +145,8 @@ class Trainer {
   LogRow step();
 
   int64_t steps_done() const { return step_; }
+  // Whether run() returned at options.interrupt (last.ckpt holds steps_done(), no final.ckpt).
+  bool interrupted() const { return interrupted_; }
   const PolicyConfig& config() const { return cfg_; }
   const std::vector<LogRow>& history() const { return history_; }
   Checkpoint make_checkpoint() const;
@@ -170,6 +179,7 @@ class Trainer {
   Batch batch_;
   StepNoise noise_;
   int64_t step_ = 0;
+  bool interrupted_ = false;
   double wall_offset_ = 0;
   std::vector<LogRow> history_;
   std::FILE* log_ = nullptr;

@@ -154,6 +154,31 @@ void TrainCli::expect_recorded_and_kept_on_resume(const std::string& name, const
   EXPECT_EQ(log_without_wall(name + "_killed"), log_without_wall(name + "_full"));
 }
 
+// SIGTERM mid-run (SIGINT takes the same handler): the step in progress finishes, last.ckpt is
+// written for it (step 6, between the checkpoints at 4 and 8), one line says so and the process
+// ends by the signal; --resume then continues to the uninterrupted run's log and weights.
+TEST_F(TrainCli, SigtermCheckpointsTheStepDoneAndResumes) {
+  ASSERT_EQ(run(train("term_full")).exit_code(), 0);
+  Result t = run(train("term", "--term-after 6"));
+  const bool by_sigterm = (WIFSIGNALED(t.status) && WTERMSIG(t.status) == SIGTERM) || t.exit_code() == 128 + SIGTERM;
+  EXPECT_TRUE(by_sigterm) << "status " << t.status << " " << t.err;
+  // One line from dpga; the shell of std::system may add its own "Terminated" for the child.
+  std::string own = t.err;
+  const size_t shell_line = own.find("Terminated\n");
+  if (shell_line != std::string::npos) own.erase(shell_line, 11);
+  EXPECT_EQ(std::count(own.begin(), own.end(), '\n'), 1) << t.err;
+  EXPECT_NE(t.err.find("stopped by SIGTERM after step 6 of 10"), std::string::npos) << t.err;
+  EXPECT_EQ(policy::load_checkpoint(dir_ + "/term/last.ckpt").meta.at("step"), 6);
+  EXPECT_FALSE(fs::exists(dir_ + "/term/final.ckpt"));
+  Result r = run(train("term", "--resume"));
+  ASSERT_EQ(r.exit_code(), 0) << r.err;
+  EXPECT_EQ(log_without_wall("term"), log_without_wall("term_full"));
+  const auto ca = policy::load_checkpoint(dir_ + "/term_full/final.ckpt");
+  const auto cb = policy::load_checkpoint(dir_ + "/term/final.ckpt");
+  ASSERT_EQ(ca.tensors.size(), cb.tensors.size());
+  for (size_t i = 0; i < ca.tensors.size(); ++i) EXPECT_EQ(ca.tensors[i].data, cb.tensors[i].data) << ca.tensors[i].name;
+}
+
 // --keep-every: intermediate checkpoints at its multiples, each the run's state at that step
 // (the same tensors a run killed there leaves in last.ckpt), kept through a resume.
 TEST_F(TrainCli, KeepEveryKeepsTheIntermediateCheckpoints) {

@@ -1,0 +1,43 @@
+#!/usr/bin/env bash
+# Acceptance 3 of issue 5 (the target's success within 5 points of the float policy's per
+# condition, on the same seeds and positions), with paired rollouts: each Table I float checkpoint
+# (DPGA_RUNS=runs/table1, table1.sh) is evaluated again with `--sampler-noise target`, on the same
+# worlds, env seeds and now also the same sampler noise as its .dpga, so every float rollout has a
+# target twin and the difference is measured without the draw-to-draw noise of two independent
+# samples (docs/results/sim.md "Target vs float, paired").
+# TASKS (ring cable particle), VARIANTS (default coord dp; dp without correction), SEEDS;
+# ROLLOUTS = 10 pairs with Table I's target rows, any other count evaluates the target again
+# beside the float. The float evaluations are kept like Table I's (eval/paired/TASK, common.sh
+# STORE), so a task's pairs pool the seeds of several sessions; a seed whose model is gone and
+# whose paired evaluation was not kept is left out.
+# -> docs/results/TASK_paired/VARIANT/paired.md
+source "$(dirname "$0")/common.sh"
+build
+for t in ${TASKS:-ring cable particle}; do
+  for v in ${VARIANTS:-default coord dp}; do
+    corrections="none oracle"
+    if [ "$v" = dp ]; then corrections=none; fi
+    pairs=()
+    for s in $SEEDS; do
+      ck="$RUNS/$t/${v}_s$s/final.ckpt"
+      if [ -f "$ck" ]; then quantize "$t" "$v" "$s"; fi
+      for c in $corrections; do
+        sel=(); if [ "$c" = oracle ]; then sel=(--override "$(correct_keypoints "$t")"); fi
+        fl="paired/$t/${v}_float_${c}_s$s"
+        evaluate_one "$fl" "$t" ckpt "$v" "$s" "$c" "${sel[@]}" --sampler-noise target --label paired
+        if [ "$ROLLOUTS" = 10 ]; then
+          tg="$t/${v}_target_${c}_s$s"  # Table I's (reused)
+          evaluate_one "$tg" "$t" dpga "$v" "$s" "$c" "${sel[@]}"
+        else
+          tg="paired/$t/${v}_target_${c}_s$s"
+          evaluate_one "$tg" "$t" dpga "$v" "$s" "$c" "${sel[@]}" --label paired
+        fi
+        if [ -f "$RUNS/eval/$fl/rollouts.csv" ] && [ -f "$RUNS/eval/$tg/rollouts.csv" ]; then
+          pairs+=("$RUNS/eval/$fl/rollouts.csv:$RUNS/eval/$tg/rollouts.csv")
+        fi
+      done
+    done
+    if [ ${#pairs[@]} -eq 0 ]; then echo "paired: no $t $v pairs (no checkpoints, no kept evaluations)"; continue; fi
+    "$DPGA" eval --paired "${pairs[@]}" --out "docs/results/${t}_paired/$v"
+  done
+done
