@@ -18,12 +18,10 @@ if [ -n "${TRAIN_ONLY:-}" ]; then
 fi
 csvs=()
 for v in ${VARIANTS:-default no-routing no-attn-sup mop-box mop-point}; do
-  corrections="none oracle"
-  case $v in mop-*) corrections=oracle ;; esac  # a marker baseline is its prompt (label MOP)
   for s in $SEEDS; do
     if [ -z "${EVAL_ONLY:-}" ] || [ -f "$RUNS/$t/${v}_s$s/final.ckpt" ]; then train $t "$v" "$s"; fi
-    for c in $corrections; do
-      sel=(); if [ "$c" = oracle ]; then sel=(--override "$(correct_keypoints $t)"); fi  # as table1.sh
+    for c in $(corrections "$v"); do
+      correction_args "$t" "$c"
       evaluate_one "$t/${v}_float_${c}_s$s" $t ckpt "$v" "$s" "$c" "${sel[@]}"
       add_csv "$t/${v}_float_${c}_s$s"
     done

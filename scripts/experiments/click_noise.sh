@@ -15,7 +15,7 @@ v=${VARIANT:-default}
 pre=""; [ "$t/$v" = ring/default ] || pre="${t}_${v}_"
 dataset "$t"
 for s in $SEEDS; do train "$t" "$v" "$s"; done
-sel=(--override "$(correct_keypoints "$t")")
+correction_args "$t" oracle
 for kind in ${KINDS:-click track}; do
   for px in ${NOISES:-0 2 4 8 16}; do
     evaluate "${pre}${kind}_noise/px$px" "$t" ckpt "$v" oracle "${sel[@]}" "--${kind}-noise" "$px" --label "$kind noise ${px}px"

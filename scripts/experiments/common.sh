@@ -59,6 +59,17 @@ dataset() {
 correct_keypoints() {
   if [ "$1" = ring ]; then echo all; else echo static; fi
 }
+# corrections VARIANT -> its correction rows: DP none (it has no keypoints), a marker baseline
+#   oracle (the markers are its prompt), every other variant none and oracle
+corrections() {
+  case $1 in dp) echo none ;; mop-*) echo oracle ;; *) echo none oracle ;; esac
+}
+# correction_args TASK CORRECTION -> sets the array `sel`: the eval arguments of that row (for
+#   oracle, --override with the task's selection of `correct_keypoints`; none else)
+correction_args() {
+  sel=()
+  if [ "$2" = oracle ]; then sel=(--override "$(correct_keypoints "$1")"); fi
+}
 # train TASK VARIANT SEED -> $RUNS/TASK/VARIANT_sSEED/final.ckpt (every 10th episode held out,
 # checkpoints every 500 steps; TRAIN_THREADS (1) so that two trainings can run side by side; a
 # thread count changes the float summation order, not the recipe)

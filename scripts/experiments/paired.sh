@@ -15,14 +15,12 @@ source "$(dirname "$0")/common.sh"
 build
 for t in ${TASKS:-ring cable particle}; do
   for v in ${VARIANTS:-default coord dp}; do
-    corrections="none oracle"
-    if [ "$v" = dp ]; then corrections=none; fi
     pairs=()
     for s in $SEEDS; do
       ck="$RUNS/$t/${v}_s$s/final.ckpt"
       if [ -f "$ck" ]; then quantize "$t" "$v" "$s"; fi
-      for c in $corrections; do
-        sel=(); if [ "$c" = oracle ]; then sel=(--override "$(correct_keypoints "$t")"); fi
+      for c in $(corrections "$v"); do
+        correction_args "$t" "$c"
         fl="paired/$t/${v}_float_${c}_s$s"
         evaluate_one "$fl" "$t" ckpt "$v" "$s" "$c" "${sel[@]}" --sampler-noise target --label paired
         if [ "$ROLLOUTS" = 10 ]; then

@@ -20,15 +20,13 @@ for t in ${TASKS:-ring cable particle}; do
   dataset "$t"
   csvs=()  # the rows of this run only (not whatever else lies in eval/TASK)
   for v in ${VARIANTS:-default coord dp}; do
-    corrections="none oracle"
-    if [ "$v" = dp ]; then corrections=none; fi
     for s in $SEEDS; do
       if [ -z "${EVAL_ONLY:-}" ] || [ -f "$RUNS/$t/${v}_s$s/final.ckpt" ]; then
         train "$t" "$v" "$s"
         quantize "$t" "$v" "$s"
       fi
-      for c in $corrections; do
-        sel=(); if [ "$c" = oracle ]; then sel=(--override "$(correct_keypoints "$t")"); fi
+      for c in $(corrections "$v"); do
+        correction_args "$t" "$c"
         evaluate_one "$t/${v}_float_${c}_s$s" "$t" ckpt "$v" "$s" "$c" "${sel[@]}"
         evaluate_one "$t/${v}_target_${c}_s$s" "$t" dpga "$v" "$s" "$c" "${sel[@]}"
         add_csv "$t/${v}_float_${c}_s$s"

@@ -23,9 +23,10 @@ struct Result {
   int status = 0;  // raw wait status
   std::string out, err;
   int exit_code() const { return WIFEXITED(status) ? WEXITSTATUS(status) : -1; }
-  bool killed() const {  // SIGKILL, directly or as the shell's 128 + 9
-    return (WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL) || exit_code() == 128 + SIGKILL;
+  bool ended_by(int sig) const {  // directly or as a shell's 128 + sig
+    return (WIFSIGNALED(status) && WTERMSIG(status) == sig) || exit_code() == 128 + sig;
   }
+  bool killed() const { return ended_by(SIGKILL); }
 };
 
 class TrainCli : public ::testing::Test {
@@ -44,7 +45,8 @@ class TrainCli : public ::testing::Test {
   Result run(const std::string& args) {
     const std::string o = dir_ + "/stdout", e = dir_ + "/stderr";
     Result r;
-    r.status = std::system((bin_ + " " + args + " > " + o + " 2> " + e).c_str());
+    // exec: the shell becomes dpga, so a signal ends dpga itself and no shell adds its own line.
+    r.status = std::system(("exec " + bin_ + " " + args + " > " + o + " 2> " + e).c_str());
     r.out = test::read_text(o);
     r.err = test::read_text(e);
     return r;
@@ -60,6 +62,13 @@ class TrainCli : public ::testing::Test {
     EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
     EXPECT_NE(r.err.find("error"), std::string::npos) << r.err;
     EXPECT_NE(r.err.find(what), std::string::npos) << "expected '" << what << "' in: " << r.err;
+  }
+  // The two checkpoints hold the same tensors, bit for bit.
+  static void expect_same_tensors(const std::string& a_path, const std::string& b_path) {
+    const auto a = policy::load_checkpoint(a_path);
+    const auto b = policy::load_checkpoint(b_path);
+    ASSERT_EQ(a.tensors.size(), b.tensors.size());
+    for (size_t i = 0; i < a.tensors.size(); ++i) EXPECT_EQ(a.tensors[i].data, b.tensors[i].data) << a.tensors[i].name;
   }
   void expect_recorded_and_kept_on_resume(const std::string& name, const std::string& flag, const std::string& key,
                                           const nlohmann::json& value);
@@ -104,10 +113,7 @@ TEST_F(TrainCli, SigkillAndResumeEqualsUninterrupted) {
                  "/killed --val-every 3 --threads 2 --quiet --resume");
   ASSERT_EQ(r.exit_code(), 0) << r.err;
   EXPECT_EQ(log_without_wall("killed"), full);
-  const auto ca = policy::load_checkpoint(dir_ + "/full/final.ckpt");
-  const auto cb = policy::load_checkpoint(dir_ + "/killed/final.ckpt");
-  ASSERT_EQ(ca.tensors.size(), cb.tensors.size());
-  for (size_t i = 0; i < ca.tensors.size(); ++i) EXPECT_EQ(ca.tensors[i].data, cb.tensors[i].data) << ca.tensors[i].name;
+  expect_same_tensors(dir_ + "/full/final.ckpt", dir_ + "/killed/final.ckpt");
 
   // Resuming with another config is refused and loses nothing.
   auto cfg = test::tiny_config_json();
@@ -160,23 +166,15 @@ void TrainCli::expect_recorded_and_kept_on_resume(const std::string& name, const
 TEST_F(TrainCli, SigtermCheckpointsTheStepDoneAndResumes) {
   ASSERT_EQ(run(train("term_full")).exit_code(), 0);
   Result t = run(train("term", "--term-after 6"));
-  const bool by_sigterm = (WIFSIGNALED(t.status) && WTERMSIG(t.status) == SIGTERM) || t.exit_code() == 128 + SIGTERM;
-  EXPECT_TRUE(by_sigterm) << "status " << t.status << " " << t.err;
-  // One line from dpga; the shell of std::system may add its own "Terminated" for the child.
-  std::string own = t.err;
-  const size_t shell_line = own.find("Terminated\n");
-  if (shell_line != std::string::npos) own.erase(shell_line, 11);
-  EXPECT_EQ(std::count(own.begin(), own.end(), '\n'), 1) << t.err;
+  EXPECT_TRUE(t.ended_by(SIGTERM)) << "status " << t.status << " " << t.err;
+  EXPECT_EQ(std::count(t.err.begin(), t.err.end(), '\n'), 1) << t.err;
   EXPECT_NE(t.err.find("stopped by SIGTERM after step 6 of 10"), std::string::npos) << t.err;
   EXPECT_EQ(policy::load_checkpoint(dir_ + "/term/last.ckpt").meta.at("step"), 6);
   EXPECT_FALSE(fs::exists(dir_ + "/term/final.ckpt"));
   Result r = run(train("term", "--resume"));
   ASSERT_EQ(r.exit_code(), 0) << r.err;
   EXPECT_EQ(log_without_wall("term"), log_without_wall("term_full"));
-  const auto ca = policy::load_checkpoint(dir_ + "/term_full/final.ckpt");
-  const auto cb = policy::load_checkpoint(dir_ + "/term/final.ckpt");
-  ASSERT_EQ(ca.tensors.size(), cb.tensors.size());
-  for (size_t i = 0; i < ca.tensors.size(); ++i) EXPECT_EQ(ca.tensors[i].data, cb.tensors[i].data) << ca.tensors[i].name;
+  expect_same_tensors(dir_ + "/term_full/final.ckpt", dir_ + "/term/final.ckpt");
 }
 
 // --keep-every: intermediate checkpoints at its multiples, each the run's state at that step
@@ -193,18 +191,12 @@ TEST_F(TrainCli, KeepEveryKeepsTheIntermediateCheckpoints) {
   }
   EXPECT_FALSE(fs::exists(dir_ + "/keep/step10.ckpt"));
   ASSERT_TRUE(run(train("kill4", "--kill-after 4")).killed());  // last.ckpt is written at step 4
-  const auto kept = policy::load_checkpoint(dir_ + "/keep/step4.ckpt");
-  const auto stopped = policy::load_checkpoint(dir_ + "/kill4/last.ckpt");
-  ASSERT_EQ(kept.tensors.size(), stopped.tensors.size());
-  for (size_t i = 0; i < kept.tensors.size(); ++i) EXPECT_EQ(kept.tensors[i].data, stopped.tensors[i].data) << kept.tensors[i].name;
+  expect_same_tensors(dir_ + "/keep/step4.ckpt", dir_ + "/kill4/last.ckpt");
   // A multiple at the last step: its kept copy is the final checkpoint.
   ASSERT_EQ(run(train("keep5", "--keep-every 5")).exit_code(), 0);
-  const auto at10 = policy::load_checkpoint(dir_ + "/keep5/step10.ckpt");
-  const auto final10 = policy::load_checkpoint(dir_ + "/keep5/final.ckpt");
-  EXPECT_EQ(at10.meta.at("step"), 10);
+  EXPECT_EQ(policy::load_checkpoint(dir_ + "/keep5/step10.ckpt").meta.at("step"), 10);
   EXPECT_EQ(policy::load_checkpoint(dir_ + "/keep5/step5.ckpt").meta.at("step"), 5);
-  ASSERT_EQ(at10.tensors.size(), final10.tensors.size());
-  for (size_t i = 0; i < at10.tensors.size(); ++i) EXPECT_EQ(at10.tensors[i].data, final10.tensors[i].data) << at10.tensors[i].name;
+  expect_same_tensors(dir_ + "/keep5/step10.ckpt", dir_ + "/keep5/final.ckpt");
   expect_one_line_error(run(train("keep_bad", "--keep-every -1")), "--keep-every must be >= 0");
 }
 
