@@ -40,8 +40,11 @@ inline int32_t normalised_q11(int64_t v) {
 inline int32_t normalised_q11_narrow(int32_t centred, int32_t inv) {
 #if defined(DPGA_KERNELS_SIMD32)
   uint32_t lo = 0x40000u + static_cast<uint32_t>(centred >> 31);
-  int32_t hi = 0;
-  __asm__("smlal %[lo], %[hi], %[a], %[b]" : [lo] "+r"(lo), [hi] "+r"(hi) : [a] "r"(centred), [b] "r"(inv));
+  int32_t hi;  // zeroed in the asm: an immediate, not a register held at 0 across a loop
+  __asm__("movs %[hi], #0\n\tsmlal %[lo], %[hi], %[a], %[b]"
+          : [lo] "+r"(lo), [hi] "=&r"(hi)
+          : [a] "r"(centred), [b] "r"(inv)
+          : "cc");
   hi = __ssat(hi, 18);
   return __ssat(static_cast<int32_t>((lo >> 19) | (static_cast<uint32_t>(hi) << 13)), 16);
 #else
@@ -175,6 +178,42 @@ inline bool norm_fast_scale(const NormParams& p, const Requant& rq, int32_t c, d
   return true;
 }
 
+// The channels [c, c_end) of one group of the int16 U-Net's norms (int16 in and out, zero points
+// 0, the whole int16 range) on the fast path, up to the first channel that norm_fast_scale
+// refuses; returns that channel (c_end when all took it) for group_norm's general loop. The same
+// integers as group_norm's fast loop. Why a function of its own: its channels have 5.6 values
+// on average in the U-Net (docs/quantization.md §1), so the per-channel set-up weighs as much as
+// the values, and inside group_norm the loop's constants did not fit the registers (five stack
+// reloads per value there, one here).
+#if defined(__GNUC__) && !defined(__clang__)
+// GCC's -O3 would add a copy of the loop for channels == 1 (flash; the U-Net has none).
+#define DPGA_NORM_ONE_LOOP __attribute__((noinline, optimize("no-version-loops-for-strides")))
+#else
+#define DPGA_NORM_ONE_LOOP __attribute__((noinline))
+#endif
+DPGA_NORM_ONE_LOOP int32_t norm_channels_s16_fast(const int16_t* in, int32_t len, int32_t channels, int32_t c,
+                                                  int32_t c_end, int32_t n, int32_t s1, int32_t inv,
+                                                  const NormParams& p, const Requant& rq, int16_t* out) {
+  const int32_t span = len * channels;
+  for (; c < c_end; ++c) {
+    detail::FastScale f;
+    if (!norm_fast_scale(p, rq, c, &f)) break;
+    const int32_t gamma = p.gamma[c], beta = p.beta[c];
+    int16_t* o = out + c;
+    for (const int16_t *x = in + c, *end = in + c + span; x != end; x += channels, o += channels) {
+      const int32_t z = normalised_q11_narrow(n * *x - s1, inv);
+      const int32_t v = detail::rescale_fast(f, z * gamma + beta);  // saturate_out<int16_t>(v, 0):
+#if defined(DPGA_KERNELS_SIMD32)
+      *o = static_cast<int16_t>(__ssat(v, 16));  // |v| < 2^29, so the zero point's QADD is void
+#else
+      *o = static_cast<int16_t>(v < -32768 ? -32768 : (v > 32767 ? 32767 : v));
+#endif
+    }
+  }
+  return c;
+}
+#undef DPGA_NORM_ONE_LOOP
+
 // Neither inlined nor cloned: group_norm_s8 and layer_norm_rows_s8's fallback share one copy (flash).
 template <typename In, typename Out>
 __attribute__((noinline, noclone)) void group_norm(const In* in, int32_t len, int32_t channels,
@@ -192,8 +231,14 @@ __attribute__((noinline, noclone)) void group_norm(const In* in, int32_t len, in
     const int32_t c0 = g * per_group;
     const GroupStats st = group_stats(in, len, channels, c0, per_group, zp, narrow, p.epsilon_n2);
     const int64_t s1 = st.s1, inv = st.inv;
+    int32_t c = c0;
+    if constexpr (sizeof(In) == 2 && sizeof(Out) == 2) {
+      if (narrow && out_zp == 0 && lo == kOutMin && hi == kOutMax)  // narrow int16 input has zp 0
+        c = norm_channels_s16_fast(in, len, channels, c, c0 + per_group, static_cast<int32_t>(n),
+                                   static_cast<int32_t>(s1), static_cast<int32_t>(inv), p, rq, out);
+    }
     // Channel-outer order (same values): one rescale, gamma and beta per channel.
-    for (int32_t c = c0; c < c0 + per_group; ++c) {
+    for (; c < c0 + per_group; ++c) {
       const int32_t i = c * rq.channel_stride;
       const detail::Rescale rs = detail::make_rescale(rq.multiplier[i], rq.shift[i]);
       const int32_t gamma = p.gamma[c], beta = p.beta[c];
