@@ -184,7 +184,7 @@ inline bool norm_fast_scale(const NormParams& p, const Requant& rq, int32_t c, d
 // integers as group_norm's fast loop. Why a function of its own: its channels have 5.6 values
 // on average in the U-Net (docs/quantization.md §1), so the per-channel set-up weighs as much as
 // the values, and inside group_norm the loop's constants did not fit the registers (five stack
-// reloads per value there, one here).
+// reloads per value there, two here).
 #if defined(__GNUC__) && !defined(__clang__)
 // GCC's -O3 would add a copy of the loop for channels == 1 (flash; the U-Net has none).
 #define DPGA_NORM_ONE_LOOP __attribute__((noinline, optimize("no-version-loops-for-strides")))
