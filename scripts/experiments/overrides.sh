@@ -1,12 +1,20 @@
 #!/usr/bin/env bash
-# Number of overridden keypoints on Ring (paper's study): none / dynamic only / static only / both.
+# Number of overridden keypoints (the paper's appendix study, adapted: one trained keypoint set,
+# a varying subset corrected), TASK (ring) and VARIANT (default): none / dynamic only / static
+# only / both, float, oracle first-frame clicks (the dynamic ones then tracked, held when lost:
+# the library's default), the models of SEEDS, ROLLOUTS per condition per seed. Ring default
+# keeps its folder names; any other task or variant gets TASK_VARIANT_ in front (eval/ and
+# docs/results/), as in click_noise.sh.
+# -> docs/results/ring_overrides/ (Ring default), else docs/results/TASK_VARIANT_overrides/
 source "$(dirname "$0")/common.sh"
 build
-t=ring
-dataset $t
-for s in $SEEDS; do train $t default "$s"; done
-evaluate "overrides/none" $t ckpt default none --label "override none"
-evaluate "overrides/dynamic" $t ckpt default oracle --override dynamic --label "override dynamic"
-evaluate "overrides/static" $t ckpt default oracle --override static --label "override static"
-evaluate "overrides/both" $t ckpt default oracle --override all --label "override both"
-"$DPGA" eval --report "$RUNS"/eval/overrides/*/rollouts.csv --out docs/results/ring_overrides
+t=${TASK:-ring}
+v=${VARIANT:-default}
+pre=""; [ "$t/$v" = ring/default ] || pre="${t}_${v}_"
+dataset "$t"
+for s in $SEEDS; do train "$t" "$v" "$s"; done
+evaluate "${pre}overrides/none" "$t" ckpt "$v" none --label "override none"
+evaluate "${pre}overrides/dynamic" "$t" ckpt "$v" oracle --override dynamic --label "override dynamic"
+evaluate "${pre}overrides/static" "$t" ckpt "$v" oracle --override static --label "override static"
+evaluate "${pre}overrides/both" "$t" ckpt "$v" oracle --override all --label "override both"
+"$DPGA" eval --report "$RUNS/eval/${pre}overrides"/*/rollouts.csv --out "docs/results/${t}_${pre#"${t}_"}overrides"
