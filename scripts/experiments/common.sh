@@ -70,6 +70,13 @@ correction_args() {
   sel=()
   if [ "$2" = oracle ]; then sel=(--override "$(correct_keypoints "$1")"); fi
 }
+# study_names TASK VARIANT -> sets `pre`, the prefix of an eval-only study's folders under eval/
+#   ("" for Ring default, the names from before the studies took TASK / VARIANT; else
+#   TASK_VARIANT_), and `res`, the prefix of its reports (docs/results/ring_ for Ring default,
+#   else docs/results/TASK_VARIANT_): click_noise.sh, overrides.sh
+study_names() {
+  if [ "$1/$2" = ring/default ]; then pre="" res="docs/results/ring_"; else pre="$1_$2_" res="docs/results/$1_$2_"; fi
+}
 # train TASK VARIANT SEED -> $RUNS/TASK/VARIANT_sSEED/final.ckpt (every 10th episode held out,
 # checkpoints every 500 steps; TRAIN_THREADS (1) so that two trainings can run side by side; a
 # thread count changes the float summation order, not the recipe)
