@@ -108,6 +108,8 @@ BenchCase train_case("train", "m7 DP-GA training step (batch 64, fwd+bwd+clip+Ad
                      [](const BenchOptions& o) { return run_train_bench(o, policy::Variant::kDefault); });
 BenchCase train_dp_case("train-dp", "m7 DP baseline training step (batch 64), for comparison",
                         [](const BenchOptions& o) { return run_train_bench(o, policy::Variant::kDp); });
+BenchCase train_act_case("train-act", "m7 ACT baseline training step (batch 64; its transformers are transformer_ms)",
+                         [](const BenchOptions& o) { return run_train_bench(o, policy::Variant::kAct); });
 
 }  // namespace
 }  // namespace dpga::cli

@@ -273,8 +273,11 @@ void run() {
     bar.update(done, msg);
   });
   bar.finish();
-  const std::string label = args.label.empty() ? (variant == "dp" ? "DP" : variant.rfind("mop", 0) == 0 ? "MOP" : "DP-GA")
-                                               : args.label;
+  const std::string label = !args.label.empty()         ? args.label
+                            : variant == "dp"              ? "DP"
+                            : variant == "act"             ? "ACT"
+                            : variant.rfind("mop", 0) == 0 ? "MOP"
+                                                           : "DP-GA";
   write_reports(eval::to_rows(results, label), args.task, true);
 }
 
@@ -312,7 +315,7 @@ dpga::cli::Command eval_command("eval", "closed-loop rollouts in simulation: suc
   app.add_option("--track-template", args.track_template, "template check: patch side, odd, 3..15 (default 11)");
   app.add_option("--track", args.track,
                  "tracker (default: the target's LK tracker) | truth (study: dynamic overrides follow the projected truth; float models)");
-  app.add_option("--label", args.label, "the table's Policy column (default DP-GA / DP / MOP)");
+  app.add_option("--label", args.label, "the table's Policy column (default DP-GA / DP / MOP / ACT)");
   app.add_option("--out", args.out, "directory for rollouts.csv, table.md, success.png");
   app.add_option("--video", args.video, "directory for rollout videos (first rollout per condition)");
   app.add_option("--trace", args.trace, "directory for per-step CSV traces (state, executed action; first rollout per condition)");

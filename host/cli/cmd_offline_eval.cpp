@@ -37,6 +37,9 @@ void run_offline_eval() {
   po.ddim_eta = args.ddim_eta;
   const Checkpoint ckpt = load_checkpoint(args.ckpt);
   FloatPolicy policy(ckpt, po);
+  const bool diffusion = variant_is_diffusion(policy.variant());
+  require(diffusion || (!args.ddpm && args.ddim_steps == 0 && args.ddim_eta < 0),
+          "sampler options apply to the diffusion variants: " + args.ckpt + " is act, which predicts its chunk in one pass");
   std::vector<int> ids = args.episodes.empty() ? held_out_episodes(ckpt.meta) : args.episodes;
   require(!ids.empty(), "the checkpoint's run held out no episodes: pass --episodes");
   const data::DatasetInfo info = data::read_dataset_info(args.data);
@@ -59,7 +62,7 @@ void run_offline_eval() {
   j["variant"] = variant_name(policy.variant());
   j["step"] = ckpt.meta.value("step", 0);
   j["episode_ids"] = ids;
-  j["sampler"] = args.ddpm ? "ddpm" : "ddim";
+  j["sampler"] = !diffusion ? "none" : args.ddpm ? "ddpm" : "ddim";
   j["override_annotated"] = args.override_annotated;
   j["weights"] = args.raw_weights ? "raw" : "ema";
   if (args.json) {
@@ -78,7 +81,7 @@ void run_offline_eval() {
     std::printf("  keypoint RMSE: n/a (variant without keypoints)\n");
   }
   std::printf("  action MSE %s %.5f vs constant-mean baseline %.5f (normalised [-1,1]); ratio %.3f\n",
-              args.ddpm ? "DDPM" : "DDIM", r.action_mse, r.baseline_mse, r.action_mse / r.baseline_mse);
+              !diffusion ? "(one pass)" : args.ddpm ? "DDPM" : "DDIM", r.action_mse, r.baseline_mse, r.action_mse / r.baseline_mse);
   std::printf("  raw units: %.6f vs %.6f\n", r.action_mse_raw, r.baseline_mse_raw);
   std::printf("  per action dimension (normalised):");
   for (double v : r.action_mse_per_dim) std::printf(" %.5f", v);

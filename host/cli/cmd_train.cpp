@@ -161,17 +161,22 @@ void run_train() {
                       {"resumed_from", first},
                       {"steps_per_s", sps},
                       {"samples_per_s", sps * cfg.train.batch_size},
-                      {"final", {{"total", fin.total}, {"diff", fin.diff}, {"kp", fin.kp}, {"feat", fin.feat}}},
+                      {"final", {{"total", fin.total}, {"diff", fin.diff}, {"kp", fin.kp}, {"feat", fin.feat}, {"kl", fin.kl}}},
                       {"checkpoint", args.out + "/final.ckpt"},
                       {"log", args.out + "/log.csv"},
                       {"curves", args.out + "/loss.png"}};
   for (auto it = h.rbegin(); it != h.rend(); ++it)
     if (it->has_val()) {
-      j["val"] = {{"step", it->step}, {"total", it->val_total}, {"diff", it->val_diff}, {"kp", it->val_kp}, {"feat", it->val_feat}};
+      j["val"] = {{"step", it->step},        {"total", it->val_total}, {"diff", it->val_diff},
+                  {"kp", it->val_kp},        {"feat", it->val_feat},   {"kl", it->val_kl}};
       break;
     }
   if (args.json)
     std::printf("%s\n", j.dump(2).c_str());
+  else if (variant == Variant::kAct)  // its terms: L1 (in `diff`) and KL
+    std::printf("trained %lld steps (%.2f steps/s, %.1f samples/s): loss %.4f (l1 %.4f, kl %.4f) -> %s\n",
+                static_cast<long long>(trainer.steps_done()), sps, sps * cfg.train.batch_size, fin.total, fin.diff,
+                fin.kl, (args.out + "/final.ckpt").c_str());
   else
     std::printf("trained %lld steps (%.2f steps/s, %.1f samples/s): loss %.4f (diff %.4f, kp %.4f, feat %.4f) -> %s\n",
                 static_cast<long long>(trainer.steps_done()), sps, sps * cfg.train.batch_size, fin.total, fin.diff,
@@ -182,7 +187,7 @@ Command train_command("train", "train a policy variant on an annotated dataset (
                       [](CLI::App& app) {
   app.add_option("--config", args.config, "model + training config (models/configs/*.json)")->required();
   app.add_option("--variant", args.variant,
-                 "default | coord | no-routing | no-attn-sup | dp | mop-box | mop-point")->capture_default_str();
+                 "default | coord | no-routing | no-attn-sup | dp | mop-box | mop-point | act")->capture_default_str();
   app.add_option("--data", args.data, "annotated HDF5 dataset (dpga record + dpga annotate)")->required();
   app.add_option("--out", args.out, "run directory (log.csv, loss.png, last.ckpt, final.ckpt)")->required();
   args.steps_opt = app.add_option("--steps", args.steps, "total optimisation steps (default: config train.steps)");

@@ -35,6 +35,12 @@ class Reader {
     if (j_.find(key) != j_.end()) get(key, out);
     seen_.insert(key);
   }
+  // A section added after checkpoints were written with the config: nullptr when absent.
+  const json* sub_optional(const char* key) {
+    seen_.insert(key);
+    auto it = j_.find(key);
+    return it == j_.end() ? nullptr : &*it;
+  }
   const json& sub(const char* key) {
     seen_.insert(key);
     auto it = j_.find(key);
@@ -113,6 +119,12 @@ PolicyConfig PolicyConfig::from_json(const json& j) {
     l.get_optional("keypoint_noise_px", c.loss.keypoint_noise_px);  // session 9; older configs: 0
     l.done();
   }
+  if (const json* act = r.sub_optional("act")) {  // session 16; older configs: the defaults
+    Reader a(*act, "act");
+    a.get("latent_dim", c.act.latent_dim);
+    a.get("kl_weight", c.act.kl_weight);
+    a.done();
+  }
   {
     Reader t(r.sub("train"), "train");
     t.get("batch_size", c.train.batch_size);
@@ -144,7 +156,7 @@ PolicyConfig PolicyConfig::from_json(const json& j) {
                       {c.diffusion.train_steps, "diffusion.train_steps"},
                       {c.diffusion.ddim_steps, "diffusion.ddim_steps"}, {c.train.batch_size, "train.batch_size"},
                       {c.train.steps, "train.steps"}, {c.train.checkpoint_every, "train.checkpoint_every"},
-                      {c.train.threads, "train.threads"}})
+                      {c.train.threads, "train.threads"}, {c.act.latent_dim, "act.latent_dim"}})
     check_positive(v, k);
   require(!c.backbone.stage_widths.empty(), "config: 'backbone.stage_widths' must not be empty");
   require(c.image_width % c.backbone.stride() == 0 && c.image_height % c.backbone.stride() == 0,
@@ -165,6 +177,7 @@ PolicyConfig PolicyConfig::from_json(const json& j) {
   require(std::isfinite(c.loss.keypoint_noise_px) && c.loss.keypoint_noise_px >= 0,
           "config: loss.keypoint_noise_px must be >= 0");
   require(c.attention.dropout >= 0 && c.attention.dropout < 1, "config: attention.dropout must be in [0, 1)");
+  require(std::isfinite(c.act.kl_weight) && c.act.kl_weight >= 0, "config: act.kl_weight must be >= 0");
   return c;
 }
 
@@ -223,6 +236,7 @@ json PolicyConfig::to_json() const {
                 {"routing_override_prob", loss.routing_override_prob},
                 {"routing_per", loss.routing_per},
                 {"keypoint_noise_px", loss.keypoint_noise_px}}},
+              {"act", {{"latent_dim", act.latent_dim}, {"kl_weight", act.kl_weight}}},
               {"train",
                {{"batch_size", train.batch_size},
                 {"lr", train.lr},
@@ -240,7 +254,7 @@ json PolicyConfig::to_json() const {
 static const std::pair<Variant, const char*> kVariants[] = {
     {Variant::kDefault, "default"}, {Variant::kCoord, "coord"},   {Variant::kNoRouting, "no-routing"},
     {Variant::kNoAttnSup, "no-attn-sup"}, {Variant::kDp, "dp"}, {Variant::kMopBox, "mop-box"},
-    {Variant::kMopPoint, "mop-point"}};
+    {Variant::kMopPoint, "mop-point"}, {Variant::kAct, "act"}};
 
 Variant parse_variant(const std::string& name) {
   std::string all;

@@ -53,6 +53,13 @@ struct LossConfig {
 // Throws "<what> must be slot or keypoint, not '<value>'" unless value is a routing_per value.
 void require_routing_per(const std::string& value, const std::string& what);
 
+// The ACT baseline's own settings (Zhao et al. 2023; variant `act`): the CVAE's latent size and the
+// weight of its KL term (ACT's kl_weight). Its transformer takes the sizes of `attention`.
+struct ActConfig {
+  int latent_dim = 32;
+  double kl_weight = 10;
+};
+
 struct TrainConfig {
   int batch_size = 64;
   double lr = 1e-4, weight_decay = 1e-6;
@@ -74,6 +81,7 @@ struct PolicyConfig {
   UnetConfig unet;
   DiffusionConfig diffusion;
   LossConfig loss;
+  ActConfig act;
   TrainConfig train;
 
   int num_cameras() const { return static_cast<int>(cameras.size()); }
@@ -86,11 +94,14 @@ struct PolicyConfig {
 };
 
 // Variants and baselines trained by `dpga train --variant` (DESIGN.md §4).
-enum class Variant { kDefault, kCoord, kNoRouting, kNoAttnSup, kDp, kMopBox, kMopPoint };
+enum class Variant { kDefault, kCoord, kNoRouting, kNoAttnSup, kDp, kMopBox, kMopPoint, kAct };
 Variant parse_variant(const std::string& name);  // throws dpga::Error listing the valid names
 std::string variant_name(Variant v);
 inline bool variant_uses_keypoints(Variant v) {
   return v == Variant::kDefault || v == Variant::kCoord || v == Variant::kNoRouting || v == Variant::kNoAttnSup;
 }
+// Every variant but `act` is a diffusion policy (a denoiser behind DDIM / DDPM); act predicts its
+// action chunk in one pass and exists in float only (no target format).
+inline bool variant_is_diffusion(Variant v) { return v != Variant::kAct; }
 
 }  // namespace dpga::policy

@@ -1,6 +1,7 @@
 #include "policy/detr.h"
 
 #include "nn/ops.h"
+#include "util/error.h"
 
 namespace dpga::policy {
 
@@ -91,6 +92,12 @@ void DetrEncoderLayer<T>::backward(const Tensor<T>& dy, Tensor<T>& dsrc) {
   dsrc.resize(g_s1_.shape);
   const size_t n = dsrc.size();
   for (size_t i = 0; i < n; ++i) dsrc[i] = g_s1_[i] + g_q_[i] + g_k_[i] + g_v_[i];
+}
+
+template <typename T>
+void DetrEncoderLayer<T>::accumulate_pos_grad(Tensor<T>& dpos) const {
+  require(dpos.size() == g_q_.size(), "DetrEncoderLayer: dpos " + nn::shape_str(dpos.shape) + " does not match the layer");
+  for (size_t i = 0; i < g_q_.size(); ++i) dpos[i] += g_q_[i] + g_k_[i];
 }
 
 // ============================== DetrDecoderLayer ===========================================

@@ -48,6 +48,9 @@ class DetrEncoderLayer {
   void forward(const nn::Tensor<T>& src, const nn::Tensor<T>& pos, nn::Tensor<T>& y);
   // dsrc assigned.
   void backward(const nn::Tensor<T>& dy, nn::Tensor<T>& dsrc);
+  // After backward: dpos += the gradient w.r.t. pos (q and k are src + pos); for a learned
+  // positional embedding (ACT's), which DETR's constant sine embedding does not need.
+  void accumulate_pos_grad(nn::Tensor<T>& dpos) const;
   void collect(nn::ParamList<T>& list, const std::string& prefix);
   void set_training(bool on);
   // Re-seeds the three dropout layers (one training step's randomness).
@@ -77,6 +80,9 @@ class DetrDecoderLayer {
   // dquery_pos and dmemory ACCUMULATED (every decoder layer reads both; dmemory also receives
   // the gradient through memory_pos, since pos is constant).
   void backward(const nn::Tensor<T>& dy, nn::Tensor<T>* dtgt, nn::Tensor<T>& dquery_pos, nn::Tensor<T>& dmemory);
+  // After backward: the gradient w.r.t. memory_pos (the cross-attention's keys), already part of
+  // dmemory; a learned positional embedding inside memory_pos takes it too (ACT's).
+  const nn::Tensor<T>& memory_pos_grad() const { return g_mk_; }
   void collect(nn::ParamList<T>& list, const std::string& prefix);
   void set_training(bool on);
   void seed_dropout(const nn::Rng& base);

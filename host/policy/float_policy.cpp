@@ -39,6 +39,9 @@ void FloatPolicy::init(const Checkpoint& ckpt) {
   require(static_cast<int>(state_norm_.min.size()) == cfg.state_dim &&
               static_cast<int>(action_norm_.min.size()) == cfg.action_dim,
           "checkpoint normalizers do not match its config");
+  require(variant_is_diffusion(variant) ||
+              (opt_.sampler == SamplerKind::kDdim && opt_.ddim_steps == 0 && opt_.ddim_eta < 0 && opt_.noise == NoiseSource::kHost),
+          "sampler options apply to the diffusion variants: act predicts its chunk in one pass");
   model_ = Model::create(cfg, variant, 0);
   load_weights(ckpt, opt_.use_ema ? "ema/" : "param/", model_->params());
   model_->set_training(false);
@@ -122,7 +125,27 @@ PolicyAction FloatPolicy::sample(uint64_t noise_seed) {
   }
   model_->condition(encs.data(), state.data(), any_override ? ovrs.data() : nullptr, cond_.data());
   const int n = Ta * Da;
-  x_.resize(n), eps_.resize(n), z_.resize(n);
+  x_.resize(n);
+  if (model_->predicts_actions()) {
+    model_->predict_actions(cond_.data(), x_.data());  // act: one pass, no noise
+  } else {
+    sample_chunk(noise_seed);
+  }
+  PolicyAction out;
+  out.horizon = Ta;
+  out.dim = Da;
+  out.actions.resize(n);
+  for (int a = 0; a < Ta; ++a)
+    for (int i = 0; i < Da; ++i) out.actions[a * Da + i] = action_norm_.unnormalize(i, x_[a * Da + i]);
+  out.keypoints_px = history_.back().kp_px;
+  return out;
+}
+
+// The sampler (DDIM or DDPM) over the denoiser, from cond_: x_ [Ta, Da] normalized.
+void FloatPolicy::sample_chunk(uint64_t noise_seed) {
+  const PolicyConfig& cfg = config();
+  const int n = cfg.action_horizon * cfg.action_dim;
+  eps_.resize(n), z_.resize(n);
   nn::Rng rng(noise_seed);
   // draw(v, k): v <- the noise of sampler step k (-1: x_T), from the chosen source.
   auto draw = [&](std::vector<float>& v, int64_t k) {
@@ -148,14 +171,6 @@ PolicyAction FloatPolicy::sample(uint64_t noise_seed) {
       ddpm_->step(t, eps_.data(), z_.data(), x_.data(), n);
     }
   }
-  PolicyAction out;
-  out.horizon = Ta;
-  out.dim = Da;
-  out.actions.resize(n);
-  for (int a = 0; a < Ta; ++a)
-    for (int i = 0; i < Da; ++i) out.actions[a * Da + i] = action_norm_.unnormalize(i, x_[a * Da + i]);
-  out.keypoints_px = history_.back().kp_px;
-  return out;
 }
 
 PolicyAction FloatPolicy::act(const Observation& obs, const KeypointOverridePx* ovr, uint64_t noise_seed) {

@@ -10,6 +10,7 @@
 // Observation history: the model conditions on the last obs_horizon frames; each act()/observe()
 // encodes the new frame once and keeps the previous encodings. Right after reset() the history
 // is padded with the first frame (and its override), as the training windows are.
+// act conditions on the newest frame only (ACT) and predicts the chunk without a sampler.
 // For mop-* the markers are drawn on (a copy of) the images at the override keypoints before
 // encoding, as in training; without an override no marker is drawn.
 #include <cstdint>
@@ -79,13 +80,15 @@ class FloatPolicy {
   // in pixels (empty for dp / mop-*). Throws dpga::Error on a wrong camera count / state size.
   std::vector<double> observe(const Observation& obs, const KeypointOverridePx* override = nullptr);
   // Samples an action chunk conditioned on the history; the initial noise (and DDPM's per-step
-  // noise) come from noise_seed, so a rollout is reproducible.
+  // noise) come from noise_seed, so a rollout is reproducible. act predicts it in one pass (the
+  // seed unused).
   PolicyAction sample(uint64_t noise_seed);
   // observe() + sample().
   PolicyAction act(const Observation& obs, const KeypointOverridePx* override, uint64_t noise_seed);
 
  private:
   void init(const Checkpoint& ckpt);
+  void sample_chunk(uint64_t noise_seed);
   struct Frame {
     FrameEncoding enc;
     FrameOverride ovr;

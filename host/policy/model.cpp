@@ -30,6 +30,9 @@ class NetModel final : public Model {
     net_->predict_eps(x, t, cond, eps);
   }
 
+  bool predicts_actions() const override { return net_->predicts_actions(); }
+  void predict_actions(const float* cond, float* actions) override { net_->predict_actions(cond, actions); }
+
   PolicyNet<float>& net() { return *net_; }
 
  private:
@@ -37,6 +40,10 @@ class NetModel final : public Model {
 };
 
 }  // namespace
+
+void Model::predict_actions(const float*, float*) {
+  throw Error("variant '" + variant_name(variant()) + "' is a diffusion policy: it has no predict_actions (sample with predict_eps)");
+}
 
 PolicyNet<float>& policy_net_of(Model& model) {
   auto* m = dynamic_cast<NetModel*>(&model);

@@ -1,6 +1,6 @@
 #pragma once
-// The contract between the policy models (DP-GA and its variants, the DP and MOP baselines) and
-// the code that drives them: the trainer, the float policy used in evaluation, the quantizer.
+// The contract between the policy models (DP-GA and its variants, the DP, MOP and ACT baselines)
+// and the code that drives them: the trainer, the float policy used in evaluation, the quantizer.
 //
 // Shapes (B batch, To obs horizon, Ta action horizon, C cameras, K keypoints per camera,
 // F feature width = attention.d_model, Ds/Da state/action dims, Dg = cond_dim()):
@@ -8,12 +8,15 @@
 //   keypoints  [.., C, K, 2] unit coordinates in [-1, 1] (pixel_to_unit)
 //   state      [B, To, Ds] normalized;  actions [B, Ta, Da] normalized
 //   features   [C, K, F] attention features f_i (keypoint variants) | [C, F] global (dp, mop-*)
+//              | [C, L, F] the projected image tokens (act, L = feature_rows * feature_cols)
 //   cond       [Dg] = per observation step (oldest first): the conditioning features z of every
-//              camera (f_i / A^+(p - b) / p for `coord`, or global features) then the state.
+//              camera (f_i / A^+(p - b) / p for `coord`, or global features) then the state;
+//              act: the newest frame's tokens of every camera, then its state (ACT sees one frame).
 //
 // Inference is split the way the target runs it — encode each new frame once, merge overridden
 // keypoints, then run the sampler's denoiser — so the float policy and the fixed-point target
-// can be compared stage by stage.
+// can be compared stage by stage. ACT has no denoiser: predicts_actions() is true and
+// predict_actions() maps cond to the chunk in one pass.
 #include <cstdint>
 #include <memory>
 #include <vector>
@@ -24,8 +27,10 @@
 
 namespace dpga::policy {
 
+// diff: the action term — L_diff (eps MSE) of the diffusion variants, ACT's L1 reconstruction;
+// kp, feat: DP-GA's L_kp, L_feat; kl: ACT's KL divergence of the CVAE posterior from N(0, I).
 struct LossTerms {
-  double total = 0, diff = 0, kp = 0, feat = 0;
+  double total = 0, diff = 0, kp = 0, feat = 0, kl = 0;
 };
 
 // Per-frame encoder output (one observation step, all cameras).
@@ -51,6 +56,8 @@ struct StepNoise {
   uint64_t dropout_seed = 0;
   std::vector<float> keypoint_noise;    // [B, To, C, K, 2] N(0, 1) per label coordinate (empty
                                         // when loss.keypoint_noise_px is 0); apply_keypoint_noise
+  std::vector<float> latent;            // [B, act.latent_dim] N(0, 1): ACT's reparameterisation
+                                        // (the trainer draws it for every variant; act reads it)
 };
 
 // Wall time spent per stage since the last reset_stage_times(), forward + backward, for the
@@ -83,8 +90,12 @@ class Model {
   virtual void condition(const FrameEncoding* frames, const float* state, const FrameOverride* overrides,
                          float* cond) = 0;
   virtual int cond_dim() const = 0;
-  // Denoiser: eps [Ta, Da] for the noisy chunk x [Ta, Da] at diffusion timestep t.
+  // Denoiser: eps [Ta, Da] for the noisy chunk x [Ta, Da] at diffusion timestep t (diffusion
+  // variants; act throws).
   virtual void predict_eps(const float* x, int t, const float* cond, float* eps) = 0;
+  // act: the normalized chunk [Ta, Da] from cond, the CVAE's latent at its prior mean 0.
+  virtual bool predicts_actions() const { return false; }
+  virtual void predict_actions(const float* cond, float* actions);  // this default throws
 
   virtual StageTimes stage_times() const = 0;
   virtual void reset_stage_times() = 0;

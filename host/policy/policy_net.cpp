@@ -3,6 +3,7 @@
 #include <cmath>
 #include <string>
 
+#include "policy/act_model.h"
 #include "policy/dp_model.h"
 #include "policy/dpga_model.h"
 #include "util/error.h"
@@ -107,9 +108,17 @@ void DiffusionHead<T>::predict_eps(const float* x, int t, const float* cond, flo
 template <typename T>
 std::unique_ptr<PolicyNet<T>> make_policy_net(const PolicyConfig& cfg, Variant variant, uint64_t init_seed) {
   if (variant_uses_keypoints(variant)) return std::make_unique<DpgaNet<T>>(cfg, variant, init_seed);
+  if (variant == Variant::kAct) return std::make_unique<ActNet<T>>(cfg, init_seed);
   return std::make_unique<DpNet<T>>(cfg, variant, init_seed);
 }
 
+template <typename T>
+void PolicyNet<T>::predict_actions(const float*, float*) {
+  throw Error("variant '" + variant_name(variant()) + "' is a diffusion policy: it has no predict_actions (sample with predict_eps)");
+}
+
+template class PolicyNet<float>;
+template class PolicyNet<double>;
 template class DiffusionHead<float>;
 template class DiffusionHead<double>;
 template std::unique_ptr<PolicyNet<float>> make_policy_net(const PolicyConfig&, Variant, uint64_t);

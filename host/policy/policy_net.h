@@ -6,6 +6,7 @@
 //   DpgaNet (dpga_model.h): default, coord, no-routing, no-attn-sup — AttnEnc per camera
 //   DpNet   (dp_model.h):   dp, mop-box, mop-point — ResNet + spatial softmax per camera
 // Both share DiffusionHead: the ConditionalUnet1D denoiser and L_diff.
+//   ActNet  (act_model.h):  act — a CVAE transformer that predicts the chunk directly
 #include <cstdint>
 #include <memory>
 #include <vector>
@@ -34,9 +35,12 @@ class PolicyNet {
                          float* cond) = 0;
   virtual int cond_dim() const = 0;
   virtual void predict_eps(const float* x, int t, const float* cond, float* eps) = 0;
+  // model.h: true for act only, whose predict_actions maps cond to the chunk.
+  virtual bool predicts_actions() const { return false; }
+  virtual void predict_actions(const float* cond, float* actions);
   // The global conditioning [B, Dg] built by the last run() (for consistency tests).
   virtual const nn::Tensor<T>& last_cond() const = 0;
-  // Multiply-accumulates of one U-Net forward (one sample).
+  // Multiply-accumulates of one U-Net forward (one sample); 0 for act (no U-Net).
   virtual int64_t unet_macs() const = 0;
   // Wall time per stage (forward + backward of run()) since the last reset (model.h).
   virtual StageTimes stage_times() const = 0;

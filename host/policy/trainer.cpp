@@ -94,6 +94,10 @@ void draw_step_noise(const PolicyConfig& cfg, uint64_t seed, int64_t step, int B
     out.keypoint_noise.resize(static_cast<size_t>(B) * To * C * K * 2);
     for (float& e : out.keypoint_noise) e = static_cast<float>(rk.normal());
   }
+  // A stream of its own, so drawing it changes none of the others (every earlier run's numbers).
+  nn::Rng rl(step_stream_seed(seed, s, StreamPurpose::kLatent));
+  out.latent.resize(static_cast<size_t>(B) * cfg.act.latent_dim);
+  for (float& e : out.latent) e = static_cast<float>(rl.normal());
 }
 
 void apply_keypoint_noise(const PolicyConfig& cfg, const StepNoise& noise, Batch& batch) {
@@ -112,10 +116,12 @@ void apply_keypoint_noise(const PolicyConfig& cfg, const StepNoise& noise, Batch
 // ---------------------------------------------------------------------------------------------
 // Log rows, CSV, curves
 
-LogRow::LogRow() : val_total(kNaN), val_diff(kNaN), val_kp(kNaN), val_feat(kNaN) {}
+LogRow::LogRow() : val_total(kNaN), val_diff(kNaN), val_kp(kNaN), val_feat(kNaN), val_kl(kNaN) {}
 bool LogRow::has_val() const { return std::isfinite(val_total); }
 
-std::string csv_header() { return "step,lr,total,diff,kp,feat,grad_norm,val_total,val_diff,val_kp,val_feat,wall_s\n"; }
+std::string csv_header() {
+  return "step,lr,total,diff,kp,feat,kl,grad_norm,val_total,val_diff,val_kp,val_feat,val_kl,wall_s\n";
+}
 
 std::string csv_line(const LogRow& r) {
   auto f = [](double v) -> std::string {
@@ -125,23 +131,26 @@ std::string csv_line(const LogRow& r) {
     return buf;
   };
   return std::to_string(r.step) + "," + f(r.lr) + "," + f(r.total) + "," + f(r.diff) + "," + f(r.kp) + "," + f(r.feat) +
-         "," + f(r.grad_norm) + "," + f(r.val_total) + "," + f(r.val_diff) + "," + f(r.val_kp) + "," + f(r.val_feat) +
-         "," + f(r.wall_s) + "\n";
+         "," + f(r.kl) + "," + f(r.grad_norm) + "," + f(r.val_total) + "," + f(r.val_diff) + "," + f(r.val_kp) + "," +
+         f(r.val_feat) + "," + f(r.val_kl) + "," + f(r.wall_s) + "\n";
 }
 
 nlohmann::json history_to_json(const std::vector<LogRow>& rows) {
   nlohmann::json j;
   std::vector<int64_t> step;
-  std::vector<double> cols[11];
+  constexpr int kCols = 13;
+  std::vector<double> cols[kCols];
   for (const LogRow& r : rows) {
     step.push_back(r.step);
-    const double v[11] = {r.lr, r.total, r.diff, r.kp, r.feat, r.grad_norm, r.val_total, r.val_diff, r.val_kp, r.val_feat, r.wall_s};
-    for (int c = 0; c < 11; ++c) cols[c].push_back(v[c]);
+    const double v[kCols] = {r.lr,        r.total,     r.diff,     r.kp,       r.feat,       r.kl,    r.grad_norm,
+                             r.val_total, r.val_diff,  r.val_kp,   r.val_feat, r.val_kl,     r.wall_s};
+    for (int c = 0; c < kCols; ++c) cols[c].push_back(v[c]);
   }
-  static const char* names[11] = {"lr", "total", "diff", "kp", "feat", "grad_norm", "val_total", "val_diff", "val_kp", "val_feat", "wall_s"};
+  static const char* names[kCols] = {"lr",       "total",  "diff",     "kp",     "feat",     "kl",   "grad_norm",
+                                     "val_total", "val_diff", "val_kp", "val_feat", "val_kl", "wall_s"};
   j["step"] = step;
   // JSON has no NaN: rows without validation store null.
-  for (int c = 0; c < 11; ++c) {
+  for (int c = 0; c < kCols; ++c) {
     nlohmann::json a = nlohmann::json::array();
     for (double v : cols[c]) a.push_back(std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr));
     j[names[c]] = a;
@@ -164,6 +173,8 @@ std::vector<LogRow> history_from_json(const nlohmann::json& j) {
     col("feat", &LogRow::feat), col("grad_norm", &LogRow::grad_norm), col("val_total", &LogRow::val_total);
     col("val_diff", &LogRow::val_diff), col("val_kp", &LogRow::val_kp), col("val_feat", &LogRow::val_feat);
     col("wall_s", &LogRow::wall_s);
+    // Session 16 (act); a checkpoint from before has no KL columns: 0 where it trained, no validation.
+    if (j.contains("kl")) col("kl", &LogRow::kl), col("val_kl", &LogRow::val_kl);
   } catch (const nlohmann::json::exception& e) {
     throw Error(std::string("checkpoint history is malformed: ") + e.what());
   }
@@ -176,20 +187,21 @@ void write_loss_png(const std::string& path, const std::vector<LogRow>& rows, co
   c.x_label = "step";
   c.y_label = "loss (log)";
   c.log_y = true;
-  std::vector<double> x, tot, dif, kp, feat, vx, vy;
+  std::vector<double> x, tot, dif, kp, feat, kl, vx, vy;
   for (const LogRow& r : rows) {
     x.push_back(static_cast<double>(r.step));
-    tot.push_back(r.total), dif.push_back(r.diff), kp.push_back(r.kp), feat.push_back(r.feat);
+    tot.push_back(r.total), dif.push_back(r.diff), kp.push_back(r.kp), feat.push_back(r.feat), kl.push_back(r.kl);
     if (r.has_val()) vx.push_back(static_cast<double>(r.step)), vy.push_back(r.val_total);
   }
   const int w = std::max<int>(1, static_cast<int>(rows.size()) / 100);  // smooth over ~1% of the run
   auto sm = [&](const std::vector<double>& y) { return plot::moving_average(y, w); };
   c.series.push_back({"total", x, sm(tot)});
   c.series.push_back({"diff", x, sm(dif)});
-  bool any_kp = false, any_feat = false;
-  for (size_t i = 0; i < rows.size(); ++i) any_kp |= kp[i] > 0, any_feat |= feat[i] > 0;
+  bool any_kp = false, any_feat = false, any_kl = false;
+  for (size_t i = 0; i < rows.size(); ++i) any_kp |= kp[i] > 0, any_feat |= feat[i] > 0, any_kl |= kl[i] > 0;
   if (any_kp) c.series.push_back({"kp", x, sm(kp)});
   if (any_feat) c.series.push_back({"feat", x, sm(feat)});
+  if (any_kl) c.series.push_back({"kl", x, sm(kl)});
   if (!vx.empty()) c.series.push_back({"val total (EMA)", vx, vy});
   plot::write_png(path, c);
 }
@@ -417,7 +429,7 @@ void Trainer::append_log(const LogRow& r) {
 LossTerms Trainer::validate() {
   LossTerms sum;
   if (!val_ || val_->num_samples() == 0) {
-    sum.total = sum.diff = sum.kp = sum.feat = kNaN;
+    sum.total = sum.diff = sum.kp = sum.feat = sum.kl = kNaN;
     return sum;
   }
   // EMA weights (what evaluation deploys), eval mode, the same windows and noise every time.
@@ -439,9 +451,9 @@ LossTerms Trainer::validate() {
     if (prepare_batch) prepare_batch(vb);
     draw_step_noise(cfg_, step_stream_seed(opt_.seed, 0, StreamPurpose::kValidation), batches, m, vn);
     LossTerms t = model_.loss(vb, vn);
-    sum.total += t.total * m, sum.diff += t.diff * m, sum.kp += t.kp * m, sum.feat += t.feat * m;
+    sum.total += t.total * m, sum.diff += t.diff * m, sum.kp += t.kp * m, sum.feat += t.feat * m, sum.kl += t.kl * m;
   }
-  sum.total /= n, sum.diff /= n, sum.kp /= n, sum.feat /= n;
+  sum.total /= n, sum.diff /= n, sum.kp /= n, sum.feat /= n, sum.kl /= n;
   for (size_t i = 0; i < backup.size(); ++i) params_[i].p->value.data = backup[i];
   model_.set_training(true);
   return sum;
@@ -473,7 +485,7 @@ LogRow Trainer::step() {
   LogRow r;
   r.step = step_;
   r.lr = lr;
-  r.total = t.total, r.diff = t.diff, r.kp = t.kp, r.feat = t.feat, r.grad_norm = gnorm;
+  r.total = t.total, r.diff = t.diff, r.kp = t.kp, r.feat = t.feat, r.kl = t.kl, r.grad_norm = gnorm;
   return r;
 }
 
@@ -514,7 +526,7 @@ void Trainer::run() {
     LogRow r = step();
     if (val_ && val_->num_samples() > 0 && (step_ % val_every == 0 || step_ == opt_.steps)) {
       LossTerms v = validate();
-      r.val_total = v.total, r.val_diff = v.diff, r.val_kp = v.kp, r.val_feat = v.feat;
+      r.val_total = v.total, r.val_diff = v.diff, r.val_kp = v.kp, r.val_feat = v.feat, r.val_kl = v.kl;
     }
     r.wall_s = wall_offset_ + std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     history_.push_back(r);
@@ -531,8 +543,12 @@ void Trainer::run() {
     }
     char msg[160];
     const double rate = (step_ - first) / std::max(1e-9, r.wall_s - wall_offset_);
-    std::snprintf(msg, sizeof msg, "%.2f steps/s  loss %.4f  diff %.4f  kp %.4f  feat %.4f  lr %.2e", rate, r.total,
-                  r.diff, r.kp, r.feat, r.lr);
+    if (model_.variant() == Variant::kAct)  // its terms: L1 (in `diff`) and KL
+      std::snprintf(msg, sizeof msg, "%.2f steps/s  loss %.4f  l1 %.4f  kl %.4f  lr %.2e", rate, r.total, r.diff, r.kl,
+                    r.lr);
+    else
+      std::snprintf(msg, sizeof msg, "%.2f steps/s  loss %.4f  diff %.4f  kp %.4f  feat %.4f  lr %.2e", rate, r.total,
+                    r.diff, r.kp, r.feat, r.lr);
     bar.update(step_ - first, msg);
   }
   write_outputs(true, true, keep_final && step_ == opt_.steps);  // the last step's kept copy too

@@ -34,7 +34,7 @@ namespace dpga::policy {
 
 // Purposes of the per-step streams (part of the checkpoint format's determinism: do not renumber).
 enum class StreamPurpose : uint64_t { kEpochPermutation = 1, kTimesteps = 2, kNoise = 3, kRouting = 4, kDropout = 5,
-                                      kValidation = 6, kKeypointNoise = 7 };
+                                      kValidation = 6, kKeypointNoise = 7, kLatent = 8 };
 
 // Seed of the stream (seed, counter, purpose), SplitMix64-mixed so neighbouring counters are unrelated.
 uint64_t step_stream_seed(uint64_t seed, uint64_t counter, StreamPurpose purpose);
@@ -69,8 +69,8 @@ void apply_keypoint_noise(const PolicyConfig& cfg, const StepNoise& noise, Batch
 // One row of log.csv. Validation columns are NaN on rows without validation.
 struct LogRow {
   int64_t step = 0;  // number of optimisation steps done (1-based)
-  double lr = 0, total = 0, diff = 0, kp = 0, feat = 0, grad_norm = 0;
-  double val_total, val_diff, val_kp, val_feat;
+  double lr = 0, total = 0, diff = 0, kp = 0, feat = 0, kl = 0, grad_norm = 0;
+  double val_total, val_diff, val_kp, val_feat, val_kl;
   double wall_s = 0;  // cumulative training wall time, including before a resume
   LogRow();
   bool has_val() const;

@@ -472,6 +472,9 @@ fmt::Dims dims_of(const policy::PolicyConfig& cfg, policy::Variant variant) {
     case Variant::kDp: d.variant = fmt::kVariantDp; break;
     case Variant::kMopBox: d.variant = fmt::kVariantMopBox; break;
     case Variant::kMopPoint: d.variant = fmt::kVariantMopPoint; break;
+    case Variant::kAct:
+      throw Error("quantize: variant 'act' is a float-only baseline: it has no .dpga format (the target library runs "
+                  "the diffusion variants)");
     default: throw Error("quantize: variant '" + policy::variant_name(variant) + "' has no .dpga format yet");
   }
   d.cameras = cfg.num_cameras();

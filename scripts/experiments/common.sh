@@ -59,10 +59,15 @@ dataset() {
 correct_keypoints() {
   if [ "$1" = ring ]; then echo all; else echo static; fi
 }
-# corrections VARIANT -> its correction rows: DP none (it has no keypoints), a marker baseline
+# corrections VARIANT -> its correction rows: DP and ACT none (they have no keypoints), a marker baseline
 #   oracle (the markers are its prompt), every other variant none and oracle
 corrections() {
-  case $1 in dp) echo none ;; mop-*) echo oracle ;; *) echo none oracle ;; esac
+  case $1 in dp | act) echo none ;; mop-*) echo oracle ;; *) echo none oracle ;; esac
+}
+# model_kinds VARIANT -> the models a table row evaluates: the float checkpoint and its .dpga
+#   through the target library; act only the float one (a float-only baseline: no .dpga format)
+model_kinds() {
+  if [ "$1" = act ]; then echo float; else echo float target; fi
 }
 # correction_args TASK CORRECTION -> sets the array `sel`: the eval arguments of that row (for
 #   oracle, --override with the task's selection of `correct_keypoints`; none else)
@@ -119,9 +124,10 @@ train_named() {
 blob() {
   if [ "$2" = dp ]; then echo "$RUNS/$1/$2_s$3/model_s16.dpga"; else echo "$RUNS/$1/$2_s$3/model.dpga"; fi
 }
-# quantize TASK VARIANT SEED -> blob TASK VARIANT SEED
+# quantize TASK VARIANT SEED -> blob TASK VARIANT SEED (nothing for act)
 quantize() {
   local d="$RUNS/$1/$2_s$3" b extra=""
+  if [ "$2" = act ]; then return 0; fi  # float only (model_kinds)
   b=$(blob "$@")
   if [ "$2" = dp ]; then extra="--unet-int16"; fi
   # a checkpoint newer than its blob (retrained) is quantized again

@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Table I (docs/results/sim.md): per task, DP-GA default and coord (float and quantized through
-# the target library, without / with oracle first-frame correction) and DP (float and target);
+# the target library, without / with oracle first-frame correction), DP (float and target) and
+# ACT (float only: a float baseline, common.sh `model_kinds`);
 # SEEDS (0 1 2) training seeds x ROLLOUTS (10) rollouts per condition, m7, STEPS (6000) steps.
-# TASKS="ring cable particle", VARIANTS="default coord dp" by default; the datasets' recipes are in
+# TASKS="ring cable particle", VARIANTS="default coord dp act" by default; the datasets' recipes are in
 # common.sh `dataset`. Each seed's model is evaluated on its own (eval/TASK/ROW_sSEED), and the
 # report pools exactly the rows of this call's TASKS x VARIANTS x SEEDS; EVAL_ONLY=1 skips the
 # runs not trained here (no final.ckpt) instead of training them: a table of the seeds so far,
@@ -19,7 +20,7 @@ fi
 for t in ${TASKS:-ring cable particle}; do
   dataset "$t"
   csvs=()  # the rows of this run only (not whatever else lies in eval/TASK)
-  for v in ${VARIANTS:-default coord dp}; do
+  for v in ${VARIANTS:-default coord dp act}; do
     for s in $SEEDS; do
       if [ -z "${EVAL_ONLY:-}" ] || [ -f "$RUNS/$t/${v}_s$s/final.ckpt" ]; then
         train "$t" "$v" "$s"
@@ -27,10 +28,11 @@ for t in ${TASKS:-ring cable particle}; do
       fi
       for c in $(corrections "$v"); do
         correction_args "$t" "$c"
-        evaluate_one "$t/${v}_float_${c}_s$s" "$t" ckpt "$v" "$s" "$c" "${sel[@]}"
-        evaluate_one "$t/${v}_target_${c}_s$s" "$t" dpga "$v" "$s" "$c" "${sel[@]}"
-        add_csv "$t/${v}_float_${c}_s$s"
-        add_csv "$t/${v}_target_${c}_s$s"
+        for k in $(model_kinds "$v"); do
+          kind=ckpt; [ $k = target ] && kind=dpga
+          evaluate_one "$t/${v}_${k}_${c}_s$s" "$t" $kind "$v" "$s" "$c" "${sel[@]}"
+          add_csv "$t/${v}_${k}_${c}_s$s"
+        done
       done
     done
   done

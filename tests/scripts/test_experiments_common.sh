@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # scripts/experiments/common.sh: `same_run` refuses to reuse an output made with other arguments,
-# adopts a folder without a stamp, `model_ids` follows a model's content, `correct_keypoints` picks the corrected rows' keypoints, `study_names` a study's folder names, and `train_named` stamps and passes a study's extra arguments;
+# adopts a folder without a stamp, `model_ids` follows a model's content, `correct_keypoints` picks the corrected rows' keypoints, `corrections` / `model_kinds` a variant's rows (act: float, uncorrected), `study_names` a study's folder names, and `train_named` stamps and passes a study's extra arguments;
 # an evaluation is kept in STORE, restored from there when its model is gone (only if made with the
 # same arguments), and `add_csv` takes the run's CSV, else the kept one, else none; `train_runs`
 # trains TRAIN_JOBS side by side and fails when one training fails.
@@ -19,6 +19,10 @@ printf 'a' > "$tmp/m" && id_a=$(model_ids "$tmp/m") && printf 'b' > "$tmp/m"
 [ "$id_a" != "$(model_ids "$tmp/m")" ] && [ "${id_a#"$tmp/m ("}" != "$id_a" ] || fail "model_ids does not follow the content"
 [ "$(correct_keypoints ring)" = all ] && [ "$(correct_keypoints cable)" = static ] &&
   [ "$(correct_keypoints particle)" = static ] || fail "correct_keypoints"
+[ "$(corrections act)" = none ] && [ "$(corrections dp)" = none ] && [ "$(corrections default)" = "none oracle" ] ||
+  fail "corrections"
+[ "$(model_kinds act)" = float ] && [ "$(model_kinds dp)" = "float target" ] || fail "model_kinds"
+quantize ring act 0 || fail "quantize act (float only) is not a no-op"
 study_names ring default && [ "$pre|$res" = "|docs/results/ring_" ] || fail "study_names ring default: $pre|$res"
 study_names cable coord && [ "$pre|$res" = "cable_coord_|docs/results/cable_coord_" ] || fail "study_names cable coord: $pre|$res"
 # train keeps the stamp of the runs made before train_named; a study's extra arguments are

@@ -88,8 +88,31 @@ TEST(Config, RoutingPerIsOptionalAndRoundTrips) {
   EXPECT_EQ(PolicyConfig::from_json(c.to_json()).loss.routing_per, "keypoint");
 }
 
+TEST(Config, ActSectionIsOptionalStrictAndRoundTrips) {
+  json j = m7();
+  EXPECT_EQ(PolicyConfig::from_json(j).act.latent_dim, 32);
+  EXPECT_EQ(PolicyConfig::from_json(j).act.kl_weight, 10.0);
+  j.erase("act");  // configs (and checkpoints) before session 16: ACT's defaults
+  const PolicyConfig c = PolicyConfig::from_json(j);
+  EXPECT_EQ(c.act.latent_dim, 32);
+  EXPECT_EQ(c.act.kl_weight, 10.0);
+  j["act"] = {{"latent_dim", 8}, {"kl_weight", 1.0}};
+  EXPECT_EQ(PolicyConfig::from_json(PolicyConfig::from_json(j).to_json()).act.latent_dim, 8);
+  j["act"]["beta"] = 1;
+  EXPECT_NE(error_of(j).find("unknown key 'act.beta'"), std::string::npos);
+  j["act"].erase("beta");
+  j["act"].erase("kl_weight");
+  EXPECT_NE(error_of(j).find("missing key 'act.kl_weight'"), std::string::npos);
+  j["act"] = {{"latent_dim", 0}, {"kl_weight", 1.0}};
+  EXPECT_NE(error_of(j).find("'act.latent_dim' must be > 0"), std::string::npos);
+  j["act"] = {{"latent_dim", 4}, {"kl_weight", -1.0}};
+  EXPECT_NE(error_of(j).find("act.kl_weight must be >= 0"), std::string::npos);
+}
+
 TEST(Config, Variants) {
-  for (const char* n : {"default", "coord", "no-routing", "no-attn-sup", "dp", "mop-box", "mop-point"})
+  for (const char* n : {"default", "coord", "no-routing", "no-attn-sup", "dp", "mop-box", "mop-point", "act"})
     EXPECT_EQ(variant_name(parse_variant(n)), n);
+  EXPECT_FALSE(variant_is_diffusion(Variant::kAct));
+  EXPECT_TRUE(variant_is_diffusion(Variant::kDp));
   EXPECT_THROW(parse_variant("dp-ga"), dpga::Error);
 }

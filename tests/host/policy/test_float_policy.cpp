@@ -100,15 +100,21 @@ TEST_P(EveryVariant, TrainsLoadsAndActs) {
   for (double x : b.actions) ASSERT_TRUE(std::isfinite(x));
   FloatPolicyOptions ddpm;
   ddpm.sampler = SamplerKind::kDdpm;
-  FloatPolicy q(dir + "/final.ckpt", ddpm);
-  q.reset();
-  for (double x : q.act(obs, nullptr, 1).actions) ASSERT_TRUE(std::isfinite(x));
+  if (v == Variant::kAct) {
+    // No sampler: the seed does not matter, sampler options are refused.
+    EXPECT_EQ(p.act(obs, nullptr, 44).actions, p.act(obs, nullptr, 45).actions);
+    EXPECT_THROW(FloatPolicy(dir + "/final.ckpt", ddpm), Error);
+  } else {
+    FloatPolicy q(dir + "/final.ckpt", ddpm);
+    q.reset();
+    for (double x : q.act(obs, nullptr, 1).actions) ASSERT_TRUE(std::isfinite(x));
+  }
   fs::remove_all(dir);
 }
 
 INSTANTIATE_TEST_SUITE_P(AllVariants, EveryVariant,
                          ::testing::Values(Variant::kDefault, Variant::kCoord, Variant::kNoRouting, Variant::kNoAttnSup,
-                                           Variant::kDp, Variant::kMopBox, Variant::kMopPoint),
+                                           Variant::kDp, Variant::kMopBox, Variant::kMopPoint, Variant::kAct),
                          [](const ::testing::TestParamInfo<Variant>& i) {
                            std::string n = variant_name(i.param);
                            for (char& c : n)

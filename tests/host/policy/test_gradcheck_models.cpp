@@ -27,7 +27,8 @@ namespace {
 
 // The module a parameter belongs to, for the coverage check.
 std::string module_of(const std::string& name) {
-  for (const char* m : {"backbone", "input_proj", "encoder.layers", "decoder.layers", "decoder.norm", "query_embed",
+  for (const char* m : {"cvae.", "input_proj_robot_state", "latent_out_proj", "additional_pos_embed", "action_head",
+                        "backbone", "input_proj", "encoder.layers", "decoder.layers", "decoder.norm", "query_embed",
                         "head", "pool.nets", "linear", "diffusion_step_encoder", "down_modules", "mid_modules",
                         "up_modules", "final_conv"})
     if (name.find(m) != std::string::npos) return m;
@@ -53,6 +54,7 @@ void check_variant(Variant v) {
   net->params().zero_grad();
   const LossTerms L = net->run(batch, noise, true);
   ASSERT_TRUE(std::isfinite(L.total));
+  std::printf("%s: loss %.4g (diff %.4g, kp %.4g, feat %.4g, kl %.4g)\n", variant_name(v).c_str(), L.total, L.diff, L.kp, L.feat, L.kl);
   if (v == Variant::kDefault || v == Variant::kCoord || v == Variant::kNoRouting) {
     EXPECT_GT(L.kp, 0.0);
     EXPECT_GT(L.feat, 0.0);
@@ -62,15 +64,21 @@ void check_variant(Variant v) {
   auto entries = nn::entries_from(net->params());
   std::set<std::string> modules;
   for (auto& e : entries) modules.insert(module_of(e.name));
-  if (variant_uses_keypoints(v)) {
+  if (v == Variant::kAct) {
+    EXPECT_GT(L.kl, 0.0);
+    for (const char* m : {"backbone", "input_proj", "input_proj_robot_state", "latent_out_proj", "additional_pos_embed",
+                          "encoder.layers", "decoder.layers", "decoder.norm", "query_embed", "action_head", "cvae."})
+      EXPECT_TRUE(modules.count(m)) << m;
+  } else if (variant_uses_keypoints(v)) {
     for (const char* m : {"backbone", "input_proj", "encoder.layers", "decoder.layers", "decoder.norm", "query_embed",
                           "head"})
       EXPECT_TRUE(modules.count(m)) << m;
   } else {
     for (const char* m : {"backbone", "pool.nets", "linear"}) EXPECT_TRUE(modules.count(m)) << m;
   }
-  for (const char* m : {"diffusion_step_encoder", "down_modules", "mid_modules", "up_modules", "final_conv"})
-    EXPECT_TRUE(modules.count(m)) << m;
+  if (v != Variant::kAct)
+    for (const char* m : {"diffusion_step_encoder", "down_modules", "mid_modules", "up_modules", "final_conv"})
+      EXPECT_TRUE(modules.count(m)) << m;
 
   nn::GradCheckOptions opt;
   opt.samples_per_entry = 2;
@@ -91,6 +99,9 @@ TEST(GradcheckModels, Coord) { check_variant(Variant::kCoord); }
 TEST(GradcheckModels, NoRouting) { check_variant(Variant::kNoRouting); }
 TEST(GradcheckModels, NoAttnSup) { check_variant(Variant::kNoAttnSup); }
 TEST(GradcheckModels, Dp) { check_variant(Variant::kDp); }
+// ACT: its L1 term has a kink wherever a_hat = a; random targets sit far from one (|d| ~ 0.5)
+// against the 1e-5 probe.
+TEST(GradcheckModels, Act) { check_variant(Variant::kAct); }
 
 // mop-* share dp's network (the markers are in the images): covered by Dp; check it builds the same.
 TEST(GradcheckModels, MopIsTheDpNetwork) {

@@ -39,7 +39,7 @@ double abs_sum(const nn::Tensor<float>& t) {
 
 TEST_F(Models, M7SizesAndUnetMacs) {
   const PolicyConfig cfg = PolicyConfig::load("models/configs/m7.json");
-  for (Variant v : kAllVariants) {
+  for (Variant v : kDiffusionVariants) {
     auto net = make_policy_net<float>(cfg, v, 0);
     const int per_step = variant_uses_keypoints(v) ? 2 * (v == Variant::kCoord ? 2 : 64) + 7 : 64 + 7;
     EXPECT_EQ(net->cond_dim(), 2 * per_step) << variant_name(v);
@@ -59,7 +59,7 @@ TEST_F(Models, InferenceMatchesTrainingGraph) {
   const PolicyConfig cfg = tiny_config(0.1);
   const int B = 2, To = cfg.obs_horizon, C = cfg.num_cameras(), K = cfg.attention.keypoints_per_camera;
   const size_t img_n = static_cast<size_t>(3) * cfg.image_height * cfg.image_width;
-  for (Variant v : kAllVariants) {
+  for (Variant v : kDiffusionVariants) {
     auto net = make_policy_net<float>(cfg, v, 3);
     // Train a little so BatchNorm running statistics are not the identity.
     for (int s = 0; s < 3; ++s) net->run(random_batch(cfg, B, 100 + s), random_noise(cfg, B, 200 + s), false);
@@ -110,7 +110,7 @@ TEST_F(Models, InferenceMatchesTrainingGraph) {
 TEST_F(Models, RoutingSelectsThePath) {
   const PolicyConfig cfg = tiny_config(0.0);
   const Batch batch = random_batch(cfg, 2, 5, /*with_invalid=*/false);
-  for (Variant v : kAllVariants) {
+  for (Variant v : kDiffusionVariants) {
     auto net = make_policy_net<float>(cfg, v, 3);
     net->run(batch, random_noise(cfg, 2, 6, 0), false);
     const nn::Tensor<float> pred = net->last_cond();
@@ -184,7 +184,7 @@ TEST_F(Models, FeatureLossReachesHeadAndEncoder) {
 
 TEST_F(Models, EveryVariantTrainsThroughModelInterface) {
   const PolicyConfig cfg = tiny_config(0.1);
-  for (Variant v : kAllVariants) {
+  for (Variant v : kDiffusionVariants) {
     auto m = Model::create(cfg, v, 1);
     EXPECT_EQ(m->variant(), v);
     EXPECT_EQ(&policy_net_of(*m).params(), &m->params());

@@ -10,7 +10,8 @@
 
 namespace dpga::policy::test {
 
-// 1 camera 32x32, widths {4, 8} (stride 8 -> 4x4 tokens), d_model 8, 2 heads, U-Net {8, 16}.
+// 1 camera 32x32, widths {4, 8} (stride 8 -> 4x4 tokens), d_model 8, 2 heads, U-Net {8, 16}, act
+// latent 4.
 inline PolicyConfig tiny_config(double dropout = 0.0) {
   std::ifstream f("models/configs/m7.json");
   nlohmann::json j;
@@ -35,6 +36,10 @@ inline PolicyConfig tiny_config(double dropout = 0.0) {
   j["unet"]["step_embed_dim"] = 8;
   j["diffusion"]["train_steps"] = 10;
   j["diffusion"]["ddim_steps"] = 4;
+  // act: latent 4 and KL weight 1 keep its loss O(1), as the other variants' (the gradient
+  // check's floor of 1e-4 is set against roundoff on a loss of that size).
+  j["act"]["latent_dim"] = 4;
+  j["act"]["kl_weight"] = 1.0;
   return PolicyConfig::from_json(j);
 }
 
@@ -66,10 +71,12 @@ inline StepNoise random_noise(const PolicyConfig& cfg, int B, uint64_t seed, int
                           cfg.attention.keypoints_per_camera);
   for (auto& r : n.route_override) r = route_mode < 0 ? static_cast<uint8_t>(rng.below(2)) : uint8_t(route_mode);
   n.dropout_seed = seed;
+  n.latent.resize(static_cast<size_t>(B) * cfg.act.latent_dim);
+  for (float& v : n.latent) v = static_cast<float>(rng.normal());
   return n;
 }
 
-inline const Variant kAllVariants[] = {Variant::kDefault, Variant::kCoord,  Variant::kNoRouting, Variant::kNoAttnSup,
+inline const Variant kDiffusionVariants[] = {Variant::kDefault, Variant::kCoord,  Variant::kNoRouting, Variant::kNoAttnSup,
                                        Variant::kDp,      Variant::kMopBox, Variant::kMopPoint};
 
 }  // namespace dpga::policy::test

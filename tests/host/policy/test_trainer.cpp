@@ -208,6 +208,11 @@ TEST(StepNoise, DeterministicPerStepAndDistributed) {
   EXPECT_NE(a.dropout_seed, c.dropout_seed);
   ASSERT_EQ(a.noise.size(), 64u * 16 * 7);
   ASSERT_EQ(a.route_override.size(), 64u * 2 * 1 * 2);
+  // act's latent draw: [B, latent_dim], per step, its own stream (not the diffusion noise's).
+  ASSERT_EQ(a.latent.size(), 64u * cfg.act.latent_dim);
+  EXPECT_EQ(a.latent, b.latent);
+  EXPECT_NE(a.latent, c.latent);
+  EXPECT_FALSE(std::equal(a.latent.begin(), a.latent.end(), a.noise.begin()));
   // Moments over many steps.
   double sum = 0, sq = 0, routes = 0, tsum = 0;
   int64_t n = 0, nr = 0, nt = 0;
@@ -314,8 +319,10 @@ TEST(TrainerLog, CsvAndHistoryRoundTrip) {
   LogRow a;
   a.step = 3, a.lr = 1e-4, a.total = 0.5, a.diff = 0.25, a.kp = 0.125, a.feat = 0.125, a.grad_norm = 2, a.wall_s = 1.5;
   LogRow b = a;
-  b.step = 4, b.val_total = 0.75, b.val_diff = 0.5, b.val_kp = 0.2, b.val_feat = 0.05;
-  EXPECT_EQ(csv_line(a), "3,0.0001,0.5,0.25,0.125,0.125,2,,,,,1.5\n");
+  b.step = 4, b.val_total = 0.75, b.val_diff = 0.5, b.val_kp = 0.2, b.val_feat = 0.05, b.kl = 0.375, b.val_kl = 0.0625;
+  EXPECT_EQ(csv_header(), "step,lr,total,diff,kp,feat,kl,grad_norm,val_total,val_diff,val_kp,val_feat,val_kl,wall_s\n");
+  EXPECT_EQ(csv_line(a), "3,0.0001,0.5,0.25,0.125,0.125,0,2,,,,,,1.5\n");
+  EXPECT_EQ(csv_line(b), "4,0.0001,0.5,0.25,0.125,0.125,0.375,2,0.75,0.5,0.2,0.05,0.0625,1.5\n");
   EXPECT_FALSE(a.has_val());
   EXPECT_TRUE(b.has_val());
   auto back = history_from_json(nlohmann::json::parse(history_to_json({a, b}).dump()));
@@ -323,6 +330,15 @@ TEST(TrainerLog, CsvAndHistoryRoundTrip) {
   EXPECT_EQ(csv_line(back[0]), csv_line(a));
   EXPECT_EQ(csv_line(back[1]), csv_line(b));
   EXPECT_THROW(history_from_json(nlohmann::json{{"step", {1, 2}}}), Error);
+  // A checkpoint from before act has no KL columns: its rows read back with KL 0, no validation KL.
+  nlohmann::json old = history_to_json({a, b});
+  old.erase("kl");
+  old.erase("val_kl");
+  auto before_act = history_from_json(old);
+  ASSERT_EQ(before_act.size(), 2u);
+  EXPECT_EQ(before_act[1].kl, 0.0);
+  EXPECT_TRUE(std::isnan(before_act[1].val_kl));
+  EXPECT_EQ(before_act[1].val_total, 0.75);
 }
 
 TEST(ValidationSplit, EveryKthOrLastN) {

@@ -10,6 +10,7 @@
 #include "quant/model_blob.h"
 #include "quant/quantize.h"
 #include "quant_fixture.h"
+#include "util/error.h"
 
 namespace dpga::quant {
 namespace {
@@ -145,6 +146,17 @@ TEST(Quantize, DpFamilyHasFormatVersion2Dimensions) {
     EXPECT_EQ(d.cond_dim(), d.obs_horizon * (d.cameras * d.d_model + d.state_dim));
   }
   EXPECT_EQ(dims_of(t.cfg, policy::Variant::kDefault).spatial_keypoints, 0);
+}
+
+// ACT is a float baseline: `dpga quantize` refuses it (dims_of, before any work) with one line.
+TEST(Quantize, ActHasNoFormat) {
+  TinyModel t;
+  try {
+    dims_of(t.cfg, policy::Variant::kAct);
+    FAIL() << "dims_of accepted act";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("float-only baseline"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace
