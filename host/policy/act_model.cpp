@@ -140,23 +140,13 @@ void ActNet<T>::policy_forward(int B) {
       std::copy(pos_img_.data.begin(), pos_img_.data.end(), p + (2 + static_cast<size_t>(c) * L_) * E_);
     }
   }
-  const Tensor<T>* x = &src_;
-  for (size_t i = 0; i < encoder.size(); ++i) {
-    encoder[i].forward(*x, pos_, enc_out_[i]);
-    x = &enc_out_[i];
-  }
-  const Tensor<T>& memory = *x;
+  const Tensor<T>& memory = encoder_stack_forward(encoder, src_, pos_, enc_out_);
   nn::add(memory, pos_, mem_pos_);
   tgt0_.zeros({B, Ta, E_});
   qpos_.resize({B, Ta, E_});
   for (int b = 0; b < B; ++b)
     std::copy(query_embed.value.data.begin(), query_embed.value.data.end(), qpos_.ptr() + static_cast<size_t>(b) * Ta * E_);
-  const Tensor<T>* t = &tgt0_;
-  for (size_t i = 0; i < decoder.size(); ++i) {
-    decoder[i].forward(*t, qpos_, memory, mem_pos_, dec_out_[i]);
-    t = &dec_out_[i];
-  }
-  decoder_norm.forward(*t, hs_);
+  decoder_norm.forward(decoder_stack_forward(decoder, tgt0_, qpos_, memory, mem_pos_, dec_out_), hs_);
   action_head.forward(hs_, a_hat_);
 }
 
@@ -206,14 +196,10 @@ LossTerms ActNet<T>::run(const Batch& batch, const StepNoise& noise, bool backwa
     std::copy(at_.ptr() + static_cast<size_t>(b) * Ta * E_, at_.ptr() + static_cast<size_t>(b + 1) * Ta * E_, s + 2 * E_);
     std::copy(pos_seq_.data.begin(), pos_seq_.data.end(), seq_pos_.ptr() + static_cast<size_t>(b) * Sq * E_);
   }
-  const Tensor<T>* x = &seq_;
-  for (size_t i = 0; i < cvae_encoder.size(); ++i) {
-    cvae_encoder[i].forward(*x, seq_pos_, cvae_out_[i]);
-    x = &cvae_out_[i];
-  }
+  const Tensor<T>& seq_out = encoder_stack_forward(cvae_encoder, seq_, seq_pos_, cvae_out_);
   cls_out_.resize({B, E_});
   for (int b = 0; b < B; ++b)
-    std::copy(x->ptr() + static_cast<size_t>(b) * Sq * E_, x->ptr() + (static_cast<size_t>(b) * Sq + 1) * E_,
+    std::copy(seq_out.ptr() + static_cast<size_t>(b) * Sq * E_, seq_out.ptr() + (static_cast<size_t>(b) * Sq + 1) * E_,
               cls_out_.ptr() + static_cast<size_t>(b) * E_);
   latent_proj.forward(cls_out_, mulv_);
   z_.resize({B, Z_});
@@ -257,13 +243,9 @@ LossTerms ActNet<T>::run(const Batch& batch, const StepNoise& noise, bool backwa
   for (int b = 0; b < B; ++b)
     std::copy(g_cls_.ptr() + static_cast<size_t>(b) * E_, g_cls_.ptr() + static_cast<size_t>(b + 1) * E_,
               g_seq_.ptr() + static_cast<size_t>(b) * Sq * E_);
-  Tensor<T>* g = &g_seq_;
-  for (size_t i = cvae_encoder.size(); i-- > 0;) {
-    Tensor<T>* next = (g == &g_seq_) ? &g_seq2_ : &g_seq_;
-    cvae_encoder[i].backward(*g, *next);
-    g = next;
-  }
-  sum_rows_into(*g, 1, cls_embed.grad.ptr(), E_);
+  const Tensor<T>& g_in = encoder_stack_backward(cvae_encoder, g_seq_, g_seq2_);
+  const Tensor<T>* g = &g_in;
+  sum_rows_into(g_in, 1, cls_embed.grad.ptr(), E_);
   g_jt_.resize({B, E_});
   g_at_.resize({B, Ta, E_});
   for (int b = 0; b < B; ++b) {
@@ -291,21 +273,13 @@ void ActNet<T>::policy_backward(const Tensor<T>& da_hat) {
   g_qpos_.zeros({B, Ta, E_});
   g_mem_.zeros_like(memory);
   g_pos_.zeros_like(memory);
-  Tensor<T>* g = &g_dec_;
-  for (size_t i = decoder.size(); i-- > 0;) {
-    Tensor<T>* next = (g == &g_tgt_a_) ? &g_tgt_b_ : &g_tgt_a_;
-    decoder[i].backward(*g, i > 0 ? next : nullptr, g_qpos_, g_mem_);
-    nn::add_into(g_pos_, decoder[i].memory_pos_grad());
-    g = next;
-  }
+  // The learned rows of pos meet the gradient in every layer: the decoders' cross-attention keys
+  // (memory_pos) and the encoders' queries and keys.
+  decoder_stack_backward(decoder, g_dec_, g_tgt_a_, g_tgt_b_, g_qpos_, g_mem_,
+                         [&](size_t i) { nn::add_into(g_pos_, decoder[i].memory_pos_grad()); });
   sum_rows_into(g_qpos_, Ta, query_embed.grad.ptr(), E_);
-  Tensor<T>* gm = &g_mem_;
-  for (size_t i = encoder.size(); i-- > 0;) {
-    Tensor<T>* next = (gm == &g_mem_) ? &g_mem2_ : &g_mem_;
-    encoder[i].backward(*gm, *next);
-    encoder[i].accumulate_pos_grad(g_pos_);
-    gm = next;
-  }
+  const Tensor<T>* gm = &encoder_stack_backward(encoder, g_mem_, g_mem2_,
+                                                [&](size_t i) { encoder[i].accumulate_pos_grad(g_pos_); });
   sum_rows_into(g_pos_, 2, additional_pos_embed.grad.ptr(), E_);
   g_zt_.resize({B, E_});
   g_st_.resize({B, E_});

@@ -91,19 +91,9 @@ void AttnEnc<T>::forward(const Tensor<T>& images, Tensor<T>& f, Tensor<T>& p) {
     tgt0_.zeros({N, K_, E_});
   }
   broadcast_rows(query_embed.value, N, qpos_);
-  const Tensor<T>* x = &src_;
-  for (size_t i = 0; i < encoder.size(); ++i) {
-    encoder[i].forward(*x, pos_, enc_out_[i]);
-    x = &enc_out_[i];
-  }
-  const Tensor<T>& memory = *x;
+  const Tensor<T>& memory = encoder_stack_forward(encoder, src_, pos_, enc_out_);
   nn::add(memory, pos_, mem_pos_);
-  const Tensor<T>* t = &tgt0_;
-  for (size_t i = 0; i < decoder.size(); ++i) {
-    decoder[i].forward(*t, qpos_, memory, mem_pos_, dec_out_[i]);
-    t = &dec_out_[i];
-  }
-  decoder_norm.forward(*t, f);
+  decoder_norm.forward(decoder_stack_forward(decoder, tgt0_, qpos_, memory, mem_pos_, dec_out_), f);
   head.forward(f, p);
 }
 
@@ -122,24 +112,14 @@ void AttnEnc<T>::backward(const Tensor<T>* df, const Tensor<T>* dp) {
   g_qpos_.zeros({N, K_, E_});
   const Tensor<T>& memory = encoder.empty() ? src_ : enc_out_.back();
   g_mem_.zeros_like(memory);
-  Tensor<T>* g = &g_dec_;
-  for (size_t i = decoder.size(); i-- > 0;) {
-    Tensor<T>* next = (g == &g_tgt_a_) ? &g_tgt_b_ : &g_tgt_a_;
-    decoder[i].backward(*g, i > 0 ? next : nullptr, g_qpos_, g_mem_);
-    g = next;
-  }
+  decoder_stack_backward(decoder, g_dec_, g_tgt_a_, g_tgt_b_, g_qpos_, g_mem_);
   // query_embed is broadcast over the N images: sum.
   T* gq = query_embed.grad.ptr();
   const size_t ke = static_cast<size_t>(K_) * E_;
   for (int n = 0; n < N; ++n)
     for (size_t i = 0; i < ke; ++i) gq[i] += g_qpos_[n * ke + i];
-  Tensor<T>* gm = &g_mem_;
-  for (size_t i = encoder.size(); i-- > 0;) {
-    Tensor<T>* next = (gm == &g_mem_) ? &g_mem2_ : &g_mem_;
-    encoder[i].backward(*gm, *next);
-    gm = next;
-  }
-  nn::tokens_to_nchw(*gm, h_, w_, g_proj_);
+  const Tensor<T>& g_src = encoder_stack_backward(encoder, g_mem_, g_mem2_);
+  nn::tokens_to_nchw(g_src, h_, w_, g_proj_);
   input_proj.backward(g_proj_, &g_fmap_);
   const Stopwatch sw;
   backbone.backward(g_fmap_);

@@ -183,6 +183,69 @@ void DetrDecoderLayer<T>::backward(const Tensor<T>& dy, Tensor<T>* dtgt, Tensor<
   }
 }
 
+// ============================== Stacks =====================================================
+template <typename T>
+const Tensor<T>& encoder_stack_forward(std::vector<DetrEncoderLayer<T>>& layers, const Tensor<T>& src,
+                                       const Tensor<T>& pos, std::vector<Tensor<T>>& outs) {
+  const Tensor<T>* x = &src;
+  for (size_t i = 0; i < layers.size(); ++i) {
+    layers[i].forward(*x, pos, outs[i]);
+    x = &outs[i];
+  }
+  return *x;
+}
+
+template <typename T>
+const Tensor<T>& decoder_stack_forward(std::vector<DetrDecoderLayer<T>>& layers, const Tensor<T>& tgt,
+                                       const Tensor<T>& query_pos, const Tensor<T>& memory, const Tensor<T>& memory_pos,
+                                       std::vector<Tensor<T>>& outs) {
+  const Tensor<T>* t = &tgt;
+  for (size_t i = 0; i < layers.size(); ++i) {
+    layers[i].forward(*t, query_pos, memory, memory_pos, outs[i]);
+    t = &outs[i];
+  }
+  return *t;
+}
+
+template <typename T>
+Tensor<T>& encoder_stack_backward(std::vector<DetrEncoderLayer<T>>& layers, Tensor<T>& dy, Tensor<T>& spare,
+                                  const std::function<void(size_t)>& after_layer) {
+  Tensor<T>* g = &dy;
+  for (size_t i = layers.size(); i-- > 0;) {
+    Tensor<T>* next = (g == &dy) ? &spare : &dy;
+    layers[i].backward(*g, *next);
+    if (after_layer) after_layer(i);
+    g = next;
+  }
+  return *g;
+}
+
+template <typename T>
+void decoder_stack_backward(std::vector<DetrDecoderLayer<T>>& layers, const Tensor<T>& dy, Tensor<T>& a, Tensor<T>& b,
+                            Tensor<T>& dquery_pos, Tensor<T>& dmemory, const std::function<void(size_t)>& after_layer) {
+  const Tensor<T>* g = &dy;
+  for (size_t i = layers.size(); i-- > 0;) {
+    Tensor<T>* next = (g == &a) ? &b : &a;
+    layers[i].backward(*g, i > 0 ? next : nullptr, dquery_pos, dmemory);
+    if (after_layer) after_layer(i);
+    g = next;
+  }
+}
+
+#define DPGA_DETR_STACKS(T)                                                                                          \
+  template const Tensor<T>& encoder_stack_forward(std::vector<DetrEncoderLayer<T>>&, const Tensor<T>&,               \
+                                                  const Tensor<T>&, std::vector<Tensor<T>>&);                      \
+  template const Tensor<T>& decoder_stack_forward(std::vector<DetrDecoderLayer<T>>&, const Tensor<T>&,               \
+                                                  const Tensor<T>&, const Tensor<T>&, const Tensor<T>&,            \
+                                                  std::vector<Tensor<T>>&);                                        \
+  template Tensor<T>& encoder_stack_backward(std::vector<DetrEncoderLayer<T>>&, Tensor<T>&, Tensor<T>&,              \
+                                             const std::function<void(size_t)>&);                                  \
+  template void decoder_stack_backward(std::vector<DetrDecoderLayer<T>>&, const Tensor<T>&, Tensor<T>&, Tensor<T>&, \
+                                       Tensor<T>&, Tensor<T>&, const std::function<void(size_t)>&);
+DPGA_DETR_STACKS(float)
+DPGA_DETR_STACKS(double)
+#undef DPGA_DETR_STACKS
+
 template class FeedForward<float>;
 template class FeedForward<double>;
 template class DetrEncoderLayer<float>;

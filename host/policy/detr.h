@@ -10,6 +10,8 @@
 //             -> out [N, Q, E]
 // Positional embeddings are added to queries and keys, never to values (as DETR).
 #include <cstdint>
+#include <functional>
+#include <vector>
 
 #include "nn/activation.h"
 #include "nn/attention.h"
@@ -97,5 +99,27 @@ class DetrDecoderLayer {
   nn::Tensor<T> g_s3_, g_ffd_, g_ff_, g_n2_, g_s2_, g_ca_, g_cq_, g_mk_, g_mv_, g_n1_, g_s1_, g_sa_, g_q_, g_k_,
       g_v_;
 };
+
+// The layer stacks, as AttnEnc and ActNet run them. `outs` holds one output per layer (the caller
+// sizes it once); forward returns the stack's output (its input for an empty stack).
+template <typename T>
+const nn::Tensor<T>& encoder_stack_forward(std::vector<DetrEncoderLayer<T>>& layers, const nn::Tensor<T>& src,
+                                           const nn::Tensor<T>& pos, std::vector<nn::Tensor<T>>& outs);
+template <typename T>
+const nn::Tensor<T>& decoder_stack_forward(std::vector<DetrDecoderLayer<T>>& layers, const nn::Tensor<T>& tgt,
+                                           const nn::Tensor<T>& query_pos, const nn::Tensor<T>& memory,
+                                           const nn::Tensor<T>& memory_pos, std::vector<nn::Tensor<T>>& outs);
+// Backward, last layer first; `after_layer(i)` (optional) runs after layer i's backward, where a
+// learned positional embedding reads its gradient (accumulate_pos_grad / memory_pos_grad).
+// Encoder: dy is consumed; the gradient of the stack's input is returned, in dy or in spare.
+template <typename T>
+nn::Tensor<T>& encoder_stack_backward(std::vector<DetrEncoderLayer<T>>& layers, nn::Tensor<T>& dy, nn::Tensor<T>& spare,
+                                      const std::function<void(size_t)>& after_layer = {});
+// Decoder whose first tgt is a constant (the zero queries): no tgt gradient; dquery_pos and
+// dmemory accumulated; a and b are scratch.
+template <typename T>
+void decoder_stack_backward(std::vector<DetrDecoderLayer<T>>& layers, const nn::Tensor<T>& dy, nn::Tensor<T>& a,
+                            nn::Tensor<T>& b, nn::Tensor<T>& dquery_pos, nn::Tensor<T>& dmemory,
+                            const std::function<void(size_t)>& after_layer = {});
 
 }  // namespace dpga::policy
