@@ -602,6 +602,36 @@ TEST_F(EvalCli, DpAndMopPointThroughTheTargetLibrary) {
   }
 }
 
+// The ACT baseline: float only. Its checkpoint runs in the loop (reproducibly, labelled ACT);
+// quantize, a correction and sampler options are each refused with one line.
+TEST_F(EvalCli, ActRunsAsAFloatBaseline) {
+  const std::string run_dir = dir_ + "/run_act";
+  Cli t = run("train --config " + dir_ + "/tiny.json --variant act --data " + dir_ + "/ring.h5 --out " + run_dir +
+              " --steps 2 --quiet --threads 1");
+  ASSERT_EQ(t.status, 0) << t.err;
+  const std::string ckpt = run_dir + "/final.ckpt";
+  const std::string cmd = "eval --policy " + ckpt + " --task ring --conditions id --rollouts 1 --seed 2 --quiet --threads 1 --out ";
+  Cli a = run(cmd + dir_ + "/act_a");
+  ASSERT_EQ(a.status, 0) << a.err;
+  Cli b = run(cmd + dir_ + "/act_b");
+  ASSERT_EQ(b.status, 0) << b.err;
+  const std::string ta = test::read_text(dir_ + "/act_a/table.md");
+  EXPECT_NE(ta.find("| ACT | act | float | none | 1 |"), std::string::npos) << ta;
+  EXPECT_EQ(ta, test::read_text(dir_ + "/act_b/table.md"));
+  EXPECT_EQ(without_wall_column(test::read_text(dir_ + "/act_a/rollouts.csv")),
+            without_wall_column(test::read_text(dir_ + "/act_b/rollouts.csv")));
+  Cli q = run("quantize --ckpt " + ckpt + " --data " + dir_ + "/ring.h5 --out " + dir_ + "/act.dpga");
+  EXPECT_NE(q.status, 0);
+  EXPECT_NE(q.err.find("dpga quantize: error: "), std::string::npos) << q.err;
+  EXPECT_NE(q.err.find("float-only baseline"), std::string::npos) << q.err;
+  EXPECT_EQ(std::count(q.err.begin(), q.err.end(), '\n'), 1) << q.err;
+  EXPECT_FALSE(fs::exists(dir_ + "/act.dpga"));
+  expect_one_error_line(run("eval --policy " + ckpt + " --task ring --rollouts 1 --correct oracle --quiet"),
+                        "takes no keypoints");
+  expect_one_error_line(run("eval --policy " + ckpt + " --task ring --rollouts 1 --sampler ddpm --quiet"),
+                        "sampler options apply to the diffusion variants");
+}
+
 // --sampler-noise target: the float checkpoint draws the target library's noise for the same seed,
 // so the shipped float model and its .dpga sample nearly the same chunk: what is left is the
 // quantization error (measured: 0.031 RMS per raw action entry, against 0.112 with the trainer's
