@@ -37,9 +37,7 @@ void run_offline_eval() {
   po.ddim_eta = args.ddim_eta;
   const Checkpoint ckpt = load_checkpoint(args.ckpt);
   FloatPolicy policy(ckpt, po);
-  const bool diffusion = variant_is_diffusion(policy.variant());
-  require(diffusion || (!args.ddpm && args.ddim_steps == 0 && args.ddim_eta < 0),
-          "sampler options apply to the diffusion variants: " + args.ckpt + " is act, which predicts its chunk in one pass");
+  const bool diffusion = variant_is_diffusion(policy.variant());  // (FloatPolicy refuses sampler options for act)
   std::vector<int> ids = args.episodes.empty() ? held_out_episodes(ckpt.meta) : args.episodes;
   require(!ids.empty(), "the checkpoint's run held out no episodes: pass --episodes");
   const data::DatasetInfo info = data::read_dataset_info(args.data);

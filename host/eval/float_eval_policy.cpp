@@ -26,8 +26,6 @@ policy::FloatPolicyOptions options_of(const FloatSampling& s) {
 class FloatEvalPolicy : public EvalPolicy {
  public:
   FloatEvalPolicy(const std::string& path, const FloatSampling& sampling) : fp_(path, options_of(sampling)) {
-    require(policy::variant_is_diffusion(fp_.variant()) || sampling.is_default(),
-            "sampler options apply to the diffusion variants: " + path + " is act, which predicts its chunk in one pass");
     const policy::PolicyConfig& c = fp_.config();
     info_.path = path;
     info_.kind = "float";

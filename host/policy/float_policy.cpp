@@ -39,6 +39,7 @@ void FloatPolicy::init(const Checkpoint& ckpt) {
   require(static_cast<int>(state_norm_.min.size()) == cfg.state_dim &&
               static_cast<int>(action_norm_.min.size()) == cfg.action_dim,
           "checkpoint normalizers do not match its config");
+  // The one check of sampler options against act: dpga eval and offline-eval meet it here.
   require(variant_is_diffusion(variant) ||
               (opt_.sampler == SamplerKind::kDdim && opt_.ddim_steps == 0 && opt_.ddim_eta < 0 && opt_.noise == NoiseSource::kHost),
           "sampler options apply to the diffusion variants: act predicts its chunk in one pass");
