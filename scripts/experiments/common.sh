@@ -93,17 +93,29 @@ train() {
 #   the other, on the terminal). On 2 cores, 3 side by side give 2.6 steps/s in all (session 11),
 #   2 give 2.5. Waits for every training; fails if one failed.
 train_runs() {
-  local r t v s rc=0
+  local r t v s d st rc=0 dirs=()
   for r in $1; do IFS=: read -r t v s <<< "$r"; dataset "$t"; done
   for r in $1; do
     IFS=: read -r t v s <<< "$r"
     if [ "${TRAIN_JOBS:-2}" -le 1 ]; then train "$t" "$v" "$s"; continue; fi
-    while [ "$(jobs -rp | wc -l)" -ge "${TRAIN_JOBS:-2}" ]; do wait -n || rc=$?; done
-    mkdir -p "$RUNS/$t/${v}_s$s"
-    echo "training $t $v seed $s (log: $RUNS/$t/${v}_s$s/train.log)"
-    train "$t" "$v" "$s" > "$RUNS/$t/${v}_s$s/train.log" 2>&1 &
+    while [ "$(jobs -rp | wc -l)" -ge "${TRAIN_JOBS:-2}" ]; do wait -n || true; done
+    d="$RUNS/$t/${v}_s$s"
+    mkdir -p "$d" && rm -f "$d/train.status"
+    echo "training $t $v seed $s (log: $d/train.log)"
+    # each run leaves its status in a file: a run that ends before the loop looks at it (wait -n
+    # sees only the jobs still running) is still counted
+    (
+      st=0
+      train "$t" "$v" "$s" > "$d/train.log" 2>&1 || st=$?
+      echo "$st" > "$d/train.status"
+    ) &
+    dirs+=("$d")
   done
-  while [ "$(jobs -rp | wc -l)" -gt 0 ]; do wait -n || rc=$?; done
+  wait
+  for d in "${dirs[@]}"; do
+    st=$(cat "$d/train.status" 2> /dev/null || echo 1)
+    if [ "$st" -ne 0 ]; then rc=$st; fi
+  done
   if [ "$rc" -ne 0 ]; then echo "error: a training failed (status $rc); see its train.log" >&2; fi
   return "$rc"
 }
