@@ -6,13 +6,15 @@
 # target twin and the difference is measured without the draw-to-draw noise of two independent
 # samples (docs/results/sim.md "Target vs float, paired").
 # TASKS (ring cable particle), VARIANTS (default coord dp; dp without correction), SEEDS;
-# ROLLOUTS = 10 pairs with Table I's target rows, any other count evaluates the target again
-# beside the float. The float evaluations are kept like Table I's (eval/paired/TASK, common.sh
+# ROLLOUTS = 10 pairs with Table I's target rows; any other count N evaluates the target again
+# beside the float, in folders and a report of their own (..._sSEED_nN, TASK_paired_nN/), so a
+# larger study never meets the 10-rollout one's stamps. The float evaluations are kept like Table I's (eval/paired/TASK, common.sh
 # STORE), so a task's pairs pool the seeds of several sessions; a seed whose model is gone and
 # whose paired evaluation was not kept is left out.
-# -> docs/results/TASK_paired/VARIANT/paired.md
+# -> docs/results/TASK_paired/VARIANT/paired.md (ROLLOUTS=N other than 10: TASK_paired_nN/)
 source "$(dirname "$0")/common.sh"
 build
+n=""; [ "$ROLLOUTS" = 10 ] || n="_n$ROLLOUTS"
 for t in ${TASKS:-ring cable particle}; do
   for v in ${VARIANTS:-default coord dp}; do
     pairs=()
@@ -21,13 +23,13 @@ for t in ${TASKS:-ring cable particle}; do
       if [ -f "$ck" ]; then quantize "$t" "$v" "$s"; fi
       for c in $(corrections "$v"); do
         correction_args "$t" "$c"
-        fl="paired/$t/${v}_float_${c}_s$s"
+        fl="paired/$t/${v}_float_${c}_s$s$n"
         evaluate_one "$fl" "$t" ckpt "$v" "$s" "$c" "${sel[@]}" --sampler-noise target --label paired
         if [ "$ROLLOUTS" = 10 ]; then
           tg="$t/${v}_target_${c}_s$s"  # Table I's (reused)
           evaluate_one "$tg" "$t" dpga "$v" "$s" "$c" "${sel[@]}"
         else
-          tg="paired/$t/${v}_target_${c}_s$s"
+          tg="paired/$t/${v}_target_${c}_s$s$n"
           evaluate_one "$tg" "$t" dpga "$v" "$s" "$c" "${sel[@]}" --label paired
         fi
         if [ -f "$RUNS/eval/$fl/rollouts.csv" ] && [ -f "$RUNS/eval/$tg/rollouts.csv" ]; then
@@ -36,6 +38,6 @@ for t in ${TASKS:-ring cable particle}; do
       done
     done
     if [ ${#pairs[@]} -eq 0 ]; then echo "paired: no $t $v pairs (no checkpoints, no kept evaluations)"; continue; fi
-    "$DPGA" eval --paired "${pairs[@]}" --out "docs/results/${t}_paired/$v"
+    "$DPGA" eval --paired "${pairs[@]}" --out "docs/results/${t}_paired$n/$v"
   done
 done
