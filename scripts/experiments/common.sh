@@ -90,8 +90,9 @@ train() {
 }
 # train_runs "TASK:VARIANT:SEED ..." -> train each (their datasets first), TRAIN_JOBS (2) side by
 #   side, each with its output in $RUNS/TASK/VARIANT_sSEED/train.log (TRAIN_JOBS=1: one after
-#   the other, on the terminal). On 2 cores, 3 side by side give 2.6 steps/s in all (session 11),
-#   2 give 2.5. Waits for every training; fails if one failed.
+#   the other, on the terminal). On 2 cores, 3 side by side gave 2.6 steps/s in all (session 11)
+#   and 2.4 (session 16); 2 gave 2.5 (session 11) and 3.4 for DP-GA default, 4.0 for DP
+#   (session 17, an otherwise idle machine). Waits for every training; fails if one failed.
 train_runs() {
   local r t v s d st rc=0 dirs=()
   for r in $1; do IFS=: read -r t v s <<< "$r"; dataset "$t"; done
