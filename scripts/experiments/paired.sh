@@ -8,8 +8,8 @@
 # TASKS (ring cable particle), VARIANTS (default coord dp; dp without correction), SEEDS;
 # ROLLOUTS = 10 pairs with Table I's target rows; any other count N evaluates the target again
 # beside the float, in folders and a report of their own (..._sSEED_nN, TASK_paired_nN/), so a
-# larger study never meets the 10-rollout one's stamps. The float evaluations are kept like Table I's (eval/paired/TASK, common.sh
-# STORE), so a task's pairs pool the seeds of several sessions; a seed whose model is gone and
+# larger study never meets the 10-rollout one's stamps. The float evaluations are kept like
+# Table I's (eval/paired/TASK, common.sh STORE), so a task's pairs pool the seeds of several sessions; a seed whose model is gone and
 # whose paired evaluation was not kept is left out.
 # -> docs/results/TASK_paired/VARIANT/paired.md (ROLLOUTS=N other than 10: TASK_paired_nN/)
 source "$(dirname "$0")/common.sh"

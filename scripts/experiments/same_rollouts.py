@@ -9,8 +9,18 @@ import sys
 
 
 def rows(path):
-    with open(path, newline="") as f:
-        return {(r["condition"], int(r["rollout"])): r for r in csv.DictReader(f)}
+    """(condition, rollout) -> row; one model's evaluation only (a pooled CSV repeats the keys)"""
+    try:
+        with open(path, newline="") as f:
+            out = {}
+            for r in csv.DictReader(f):
+                key = (r["condition"], int(r["rollout"]))
+                if key in out:
+                    sys.exit(f"error: {path} has two rollouts {key} (several models pooled?)")
+                out[key] = r
+            return out
+    except (OSError, KeyError, ValueError) as e:
+        sys.exit(f"error: {path}: not a readable rollouts CSV ({e})")
 
 
 if len(sys.argv) != 3:
