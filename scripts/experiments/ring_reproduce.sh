@@ -20,9 +20,8 @@ for s in ${SEEDS_REPRO:-1 2}; do
   done
   for c in none oracle; do
     correction_args ring "$c"
-    o="$RUNS/reproduce/default_float_${c}_s$s"
-    [ -f "$o/rollouts.csv" ] || "$DPGA" eval --policy "$RUNS/ring/default_s$s/final.ckpt" --task ring --rollouts 10 \
-                                  --seed 0 --threads "$THREADS" --correct "$c" "${sel[@]}" --out "$o" --quiet
+    o="$RUNS/reproduce/default_float_${c}_s$s"  # outside eval/: not kept in the store
+    ROLLOUTS=10 evaluate_model "$o" "$RUNS/ring/default_s$s/final.ckpt" ring "$c" "${sel[@]}"
     scripts/experiments/same_rollouts.py "$STORE/ring/default_float_${c}_s$s.csv" "$o/rollouts.csv" || rc=1
   done
 done
