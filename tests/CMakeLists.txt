@@ -7,5 +7,8 @@ if(DPGA_BUILD_HOST)
   # scripts/experiments/common.sh's guards (bash only: no build needed)
   add_test(NAME scripts_test_experiments_common COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts/test_experiments_common.sh)
   set_tests_properties(scripts_test_experiments_common PROPERTIES LABELS host TIMEOUT 60)
+  # scripts/experiments' Python checks (same_rollouts.py, bound_under_null.py) on hand-made inputs
+  add_test(NAME scripts_test_experiments_python COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts/test_experiments_python.sh)
+  set_tests_properties(scripts_test_experiments_python PROPERTIES LABELS host TIMEOUT 60)
 endif()
 dpga_add_subdirs(target shared)

@@ -11,10 +11,14 @@
 # larger study never meets the 10-rollout one's stamps. The float evaluations are kept like
 # Table I's (eval/paired/TASK, common.sh STORE), so a task's pairs pool the seeds of several sessions; a seed whose model is gone and
 # whose paired evaluation was not kept is left out.
-# -> docs/results/TASK_paired/VARIANT/paired.md (ROLLOUTS=N other than 10: TASK_paired_nN/)
+# UNET_INT16=1 pairs the same float rollouts with the int16-U-Net blob of every variant instead
+# (common.sh `blob`; DP's is int16 anyway): target folders and report get a suffix _s16.
+# -> docs/results/TASK_paired/VARIANT/paired.md (ROLLOUTS=N other than 10: TASK_paired_nN/;
+#    UNET_INT16=1: TASK_paired[_nN]_s16/)
 source "$(dirname "$0")/common.sh"
 build
 n=""; [ "$ROLLOUTS" = 10 ] || n="_n$ROLLOUTS"
+q=""; [ -z "${UNET_INT16:-}" ] || q="_s16"
 for t in ${TASKS:-ring cable particle}; do
   for v in ${VARIANTS:-default coord dp}; do
     pairs=()
@@ -25,11 +29,11 @@ for t in ${TASKS:-ring cable particle}; do
         correction_args "$t" "$c"
         fl="paired/$t/${v}_float_${c}_s$s$n"
         evaluate_one "$fl" "$t" ckpt "$v" "$s" "$c" "${sel[@]}" --sampler-noise target --label paired
-        if [ "$ROLLOUTS" = 10 ]; then
+        if [ "$ROLLOUTS$q" = 10 ]; then
           tg="$t/${v}_target_${c}_s$s"  # Table I's (reused)
           evaluate_one "$tg" "$t" dpga "$v" "$s" "$c" "${sel[@]}"
         else
-          tg="paired/$t/${v}_target_${c}_s$s$n"
+          tg="paired/$t/${v}_target_${c}_s$s$n$q"
           evaluate_one "$tg" "$t" dpga "$v" "$s" "$c" "${sel[@]}" --label paired
         fi
         if [ -f "$RUNS/eval/$fl/rollouts.csv" ] && [ -f "$RUNS/eval/$tg/rollouts.csv" ]; then
@@ -38,6 +42,6 @@ for t in ${TASKS:-ring cable particle}; do
       done
     done
     if [ ${#pairs[@]} -eq 0 ]; then echo "paired: no $t $v pairs (no checkpoints, no kept evaluations)"; continue; fi
-    "$DPGA" eval --paired "${pairs[@]}" --out "docs/results/${t}_paired$n/$v"
+    "$DPGA" eval --paired "${pairs[@]}" --out "docs/results/${t}_paired$n$q/$v"
   done
 done

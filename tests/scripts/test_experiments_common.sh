@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # scripts/experiments/common.sh: `same_run` refuses to reuse an output made with other arguments,
-# adopts a folder without a stamp, `model_ids` follows a model's content, `correct_keypoints` picks the corrected rows' keypoints, `corrections` / `model_kinds` a variant's rows (act: float, uncorrected), `study_names` a study's folder names, and `train_named` stamps and passes a study's extra arguments;
+# adopts a folder without a stamp, `model_ids` follows a model's content, `correct_keypoints` picks the corrected rows' keypoints, `blob` a model's .dpga (UNET_INT16: the int16 U-Net's), `corrections` / `model_kinds` a variant's rows (act: float, uncorrected), `study_names` a study's folder names, and `train_named` stamps and passes a study's extra arguments;
 # an evaluation is kept in STORE, restored from there when its model is gone (only if made with the
 # same arguments), and `add_csv` takes the run's CSV, else the kept one, else none; `train_runs`
 # trains TRAIN_JOBS side by side and fails when one training fails.
@@ -23,6 +23,8 @@ printf 'a' > "$tmp/m" && id_a=$(model_ids "$tmp/m") && printf 'b' > "$tmp/m"
   fail "corrections"
 [ "$(model_kinds act)" = float ] && [ "$(model_kinds dp)" = "float target" ] || fail "model_kinds"
 quantize ring act 0 || fail "quantize act (float only) is not a no-op"
+[ "$(blob ring default 0)" = "$RUNS/ring/default_s0/model.dpga" ] && [ "$(blob ring dp 0)" = "$RUNS/ring/dp_s0/model_s16.dpga" ] &&
+  [ "$(UNET_INT16=1 blob ring default 0)" = "$RUNS/ring/default_s0/model_s16.dpga" ] || fail "blob"
 study_names ring default && [ "$pre|$res" = "|docs/results/ring_" ] || fail "study_names ring default: $pre|$res"
 study_names cable coord && [ "$pre|$res" = "cable_coord_|docs/results/cable_coord_" ] || fail "study_names cable coord: $pre|$res"
 # train keeps the stamp of the runs made before train_named; a study's extra arguments are
