@@ -162,22 +162,22 @@ evaluate() {
   for s in $SEEDS; do
     if [ "$kind" = dpga ]; then files+=("$(blob "$t" "$v" "$s")"); else files+=("$RUNS/$t/${v}_s$s/final.ckpt"); fi
   done
-  same_run "$out" "eval --policy $(model_ids "${files[@]}")--task $t --rollouts $ROLLOUTS --seed 0 --correct $corr $*"
-  [ -f "$out/rollouts.csv" ] || "$DPGA" eval --policy "${files[@]}" --task "$t" --rollouts "$ROLLOUTS" --seed 0 \
+  same_run "$out" "eval --policy $(model_ids "${files[@]}")--task $t --rollouts $ROLLOUTS --seed ${EVAL_SEED:-0} --correct $corr $*"
+  [ -f "$out/rollouts.csv" ] || "$DPGA" eval --policy "${files[@]}" --task "$t" --rollouts "$ROLLOUTS" --seed "${EVAL_SEED:-0}" \
                                   --threads "$THREADS" --correct "$corr" --out "$out" --quiet "$@"
   keep_result "$out"
 }
 # evaluate_model OUTDIR MODEL TASK CORRECT [extra eval args...] -> OUTDIR/rollouts.csv
-#   (ROLLOUTS per condition, eval seed 0, THREADS)
+#   (ROLLOUTS per condition, evaluation seed EVAL_SEED (0), THREADS)
 #   A model that is not on this machine (trained on an earlier one: EVAL_ONLY) is not evaluated;
 #   its kept copy (STORE) is restored into OUTDIR instead when one was made with these arguments,
 #   else OUTDIR gets no CSV (`add_csv` then leaves it out of the table).
 evaluate_model() {
   local out=$1 model=$2 t=$3 corr=$4; shift 4
-  local args="--task $t --rollouts $ROLLOUTS --seed 0 --correct $corr $*"  # the stamp as before the store
+  local args="--task $t --rollouts $ROLLOUTS --seed ${EVAL_SEED:-0} --correct $corr $*"  # the stamp as before the store
   if [ ! -f "$model" ]; then restore_result "$out" "eval --policy $model $args"; return 0; fi
   same_run "$out" "eval --policy $(model_ids "$model")$args"
-  [ -f "$out/rollouts.csv" ] || "$DPGA" eval --policy "$model" --task "$t" --rollouts "$ROLLOUTS" --seed 0 \
+  [ -f "$out/rollouts.csv" ] || "$DPGA" eval --policy "$model" --task "$t" --rollouts "$ROLLOUTS" --seed "${EVAL_SEED:-0}" \
                                   --threads "$THREADS" --correct "$corr" --out "$out" --quiet "$@"
   keep_result "$out"
 }

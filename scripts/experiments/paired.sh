@@ -13,35 +13,43 @@
 # whose paired evaluation was not kept is left out.
 # UNET_INT16=1 pairs the same float rollouts with the int16-U-Net blob of every variant instead
 # (common.sh `blob`; DP's is int16 anyway): target folders and report get a suffix _s16.
+# EVAL_SEEDS (0): evaluation seeds (other worlds' noise, env seeds and sampler noise: fresh
+# pairs), each an evaluation of its own (folders ..._eK for K other than 0) and all pooled in
+# the report, so a study grows by evaluation seed, session by session, through the kept copies.
 # -> docs/results/TASK_paired/VARIANT/paired.md (ROLLOUTS=N other than 10: TASK_paired_nN/;
-#    UNET_INT16=1: TASK_paired[_nN]_s16/)
+#    UNET_INT16=1: TASK_paired[_nN]_s16/; EVAL_SEEDS other than 0: ..._eA-B-C/)
 source "$(dirname "$0")/common.sh"
 build
 n=""; [ "$ROLLOUTS" = 10 ] || n="_n$ROLLOUTS"
 q=""; [ -z "${UNET_INT16:-}" ] || q="_s16"
+evs=${EVAL_SEEDS:-0}
+r=""; [ "$evs" = 0 ] || r="_e$(echo $evs | tr ' ' '-')"
 for t in ${TASKS:-ring cable particle}; do
   for v in ${VARIANTS:-default coord dp}; do
     pairs=()
     for s in $SEEDS; do
       ck="$RUNS/$t/${v}_s$s/final.ckpt"
       if [ -f "$ck" ]; then quantize "$t" "$v" "$s"; fi
-      for c in $(corrections "$v"); do
-        correction_args "$t" "$c"
-        fl="paired/$t/${v}_float_${c}_s$s$n"
-        evaluate_one "$fl" "$t" ckpt "$v" "$s" "$c" "${sel[@]}" --sampler-noise target --label paired
-        if [ "$ROLLOUTS$q" = 10 ]; then
-          tg="$t/${v}_target_${c}_s$s"  # Table I's (reused)
-          evaluate_one "$tg" "$t" dpga "$v" "$s" "$c" "${sel[@]}"
-        else
-          tg="paired/$t/${v}_target_${c}_s$s$n$q"
-          evaluate_one "$tg" "$t" dpga "$v" "$s" "$c" "${sel[@]}" --label paired
-        fi
-        if [ -f "$RUNS/eval/$fl/rollouts.csv" ] && [ -f "$RUNS/eval/$tg/rollouts.csv" ]; then
-          pairs+=("$RUNS/eval/$fl/rollouts.csv:$RUNS/eval/$tg/rollouts.csv")
-        fi
+      for e in $evs; do
+        x=""; [ "$e" = 0 ] || x="_e$e"
+        for c in $(corrections "$v"); do
+          correction_args "$t" "$c"
+          fl="paired/$t/${v}_float_${c}_s$s$n$x"
+          EVAL_SEED=$e evaluate_one "$fl" "$t" ckpt "$v" "$s" "$c" "${sel[@]}" --sampler-noise target --label paired
+          if [ "$ROLLOUTS$q$x" = 10 ]; then
+            tg="$t/${v}_target_${c}_s$s"  # Table I's (reused)
+            evaluate_one "$tg" "$t" dpga "$v" "$s" "$c" "${sel[@]}"
+          else
+            tg="paired/$t/${v}_target_${c}_s$s$n$q$x"
+            EVAL_SEED=$e evaluate_one "$tg" "$t" dpga "$v" "$s" "$c" "${sel[@]}" --label paired
+          fi
+          if [ -f "$RUNS/eval/$fl/rollouts.csv" ] && [ -f "$RUNS/eval/$tg/rollouts.csv" ]; then
+            pairs+=("$RUNS/eval/$fl/rollouts.csv:$RUNS/eval/$tg/rollouts.csv")
+          fi
+        done
       done
     done
     if [ ${#pairs[@]} -eq 0 ]; then echo "paired: no $t $v pairs (no checkpoints, no kept evaluations)"; continue; fi
-    "$DPGA" eval --paired "${pairs[@]}" --out "docs/results/${t}_paired$n$q/$v"
+    "$DPGA" eval --paired "${pairs[@]}" --out "docs/results/${t}_paired$n$q$r/$v"
   done
 done

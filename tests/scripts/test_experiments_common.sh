@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # scripts/experiments/common.sh: `same_run` refuses to reuse an output made with other arguments,
-# adopts a folder without a stamp, `model_ids` follows a model's content, `correct_keypoints` picks the corrected rows' keypoints, `blob` a model's .dpga (UNET_INT16: the int16 U-Net's), `corrections` / `model_kinds` a variant's rows (act: float, uncorrected), `study_names` a study's folder names, and `train_named` stamps and passes a study's extra arguments;
+# adopts a folder without a stamp, `model_ids` follows a model's content, `correct_keypoints` picks the corrected rows' keypoints, `blob` a model's .dpga (UNET_INT16: the int16 U-Net's), `corrections` / `model_kinds` a variant's rows (act: float, uncorrected), `study_names` a study's folder names, an evaluation stamps its EVAL_SEED, and `train_named` stamps and passes a study's extra arguments;
 # an evaluation is kept in STORE, restored from there when its model is gone (only if made with the
 # same arguments), and `add_csv` takes the run's CSV, else the kept one, else none; `train_runs`
 # trains TRAIN_JOBS side by side and fails when one training fails.
@@ -46,6 +46,9 @@ evaluate_one ring/default_float_oracle_s0 ring ckpt default 0 oracle --override 
 made=$(cat "$RUNS/eval/ring/default_float_oracle_s0/rollouts.csv")
 [ "$(cat "$STORE/ring/default_float_oracle_s0.csv")" = "$made" ] || fail "the evaluation is not kept"
 cmp -s "$STORE/ring/default_float_oracle_s0.args" "$RUNS/eval/ring/default_float_oracle_s0/run.args" || fail "its stamp is not kept"
+grep -q -- "--seed 0 " "$RUNS/eval/ring/default_float_oracle_s0/run.args" || fail "evaluation seed 0 not stamped"
+EVAL_SEED=3 evaluate_one ring/default_float_oracle_s0_e3 ring ckpt default 0 oracle --override all
+grep -q -- "--seed 3 " "$RUNS/eval/ring/default_float_oracle_s0_e3/run.args" || fail "EVAL_SEED not stamped"
 # a fresh machine: no runs, the model gone
 rm -rf "$RUNS"
 evaluate_one ring/default_float_oracle_s0 ring ckpt default 0 oracle --override all > "$tmp/out"
