@@ -172,10 +172,19 @@ evaluate() {
 #   A model that is not on this machine (trained on an earlier one: EVAL_ONLY) is not evaluated;
 #   its kept copy (STORE) is restored into OUTDIR instead when one was made with these arguments,
 #   else OUTDIR gets no CSV (`add_csv` then leaves it out of the table).
+#   REUSE_KEPT=1: the kept copy stands in also when the model is here, if made with these
+#   arguments but for the checksum. For a model trained again whose rollouts reproduce.sh has
+#   shown identical to the kept ones (a checkpoint's checksum changes with every training: its
+#   metadata holds the wall time), so a study that spans sessions does not evaluate again what
+#   it kept. A run folder restored so holds the kept stamp; later calls need REUSE_KEPT=1 too.
 evaluate_model() {
   local out=$1 model=$2 t=$3 corr=$4; shift 4
   local args="--task $t --rollouts $ROLLOUTS --seed ${EVAL_SEED:-0} --correct $corr $*"  # the stamp as before the store
-  if [ ! -f "$model" ]; then restore_result "$out" "eval --policy $model $args"; return 0; fi
+  if [ ! -f "$model" ]; then restore_result "$out" "eval --policy $model $args" || true; return 0; fi
+  if [ -n "${REUSE_KEPT:-}" ] && [ ! -f "$out/rollouts.csv" ] &&
+     restore_result "$out" "eval --policy $model $args" > /dev/null; then
+    echo "reused: $out (kept, REUSE_KEPT)"; return 0
+  fi
   same_run "$out" "eval --policy $(model_ids "$model")$args"
   [ -f "$out/rollouts.csv" ] || "$DPGA" eval --policy "$model" --task "$t" --rollouts "$ROLLOUTS" --seed "${EVAL_SEED:-0}" \
                                   --threads "$THREADS" --correct "$corr" --out "$out" --quiet "$@"
@@ -192,15 +201,16 @@ keep_result() {
   cp "$1/run.args" "$f.args.tmp" && mv "$f.args.tmp" "$f.args"
 }
 # restore_result OUTDIR STAMP: OUTDIR's kept copy, if its stamp is STAMP but for the model
-#   checksums (the model itself is gone, so they cannot be compared); else a line saying why not.
+#   checksums (the model itself is gone, so they cannot be compared); else a line saying why not
+#   and status 1.
 restore_result() {
   local name=${1#"$RUNS/eval/"} f
   f="$STORE/$name"
   if [ "$name" = "$1" ] || [ ! -f "$f.csv" ] || [ ! -f "$f.args" ]; then
-    echo "skipped: $1 (its model is not here and no evaluation of it is kept)"; return 0
+    echo "skipped: $1 (its model is not here and no evaluation of it is kept)"; return 1
   fi
   if [ "$(sed -E 's/ \([^()]*\)//g' "$f.args")" != "$2" ]; then
-    echo "skipped: $1 (its kept evaluation was made with other arguments: $(cat "$f.args"))"; return 0
+    echo "skipped: $1 (its kept evaluation was made with other arguments: $(cat "$f.args"))"; return 1
   fi
   mkdir -p "$1"
   cp "$f.csv" "$1/rollouts.csv" && cp "$f.args" "$1/run.args"

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # scripts/experiments/common.sh: `same_run` refuses to reuse an output made with other arguments,
-# adopts a folder without a stamp, `model_ids` follows a model's content, `correct_keypoints` picks the corrected rows' keypoints, `blob` a model's .dpga (UNET_INT16: the int16 U-Net's), `corrections` / `model_kinds` a variant's rows (act: float, uncorrected), `study_names` a study's folder names, an evaluation stamps its EVAL_SEED, and `train_named` stamps and passes a study's extra arguments;
+# adopts a folder without a stamp, `model_ids` follows a model's content, `correct_keypoints` picks the corrected rows' keypoints, `blob` a model's .dpga (UNET_INT16: the int16 U-Net's), `corrections` / `model_kinds` a variant's rows (act: float, uncorrected), `study_names` a study's folder names, an evaluation stamps its EVAL_SEED, REUSE_KEPT takes a kept evaluation for a model trained again, and `train_named` stamps and passes a study's extra arguments;
 # an evaluation is kept in STORE, restored from there when its model is gone (only if made with the
 # same arguments), and `add_csv` takes the run's CSV, else the kept one, else none; `train_runs`
 # trains TRAIN_JOBS side by side and fails when one training fails.
@@ -63,6 +63,22 @@ add_csv ring/default_float_oracle_s0; add_csv ring/default_float_none_s0
 rm -rf "$RUNS/eval"; add_csv ring/default_float_oracle_s0
 [ "${csvs[*]}" = "$RUNS/eval/ring/default_float_oracle_s0/rollouts.csv $STORE/ring/default_float_oracle_s0.csv" ] ||
   fail "add_csv: ${csvs[*]}"
+# REUSE_KEPT: a model trained again (other checksum) takes the kept copy made with the same
+# arguments instead of evaluating again; not with other arguments, not without the knob
+mkdir -p "$RUNS/ring/default_s0" && printf 'w2' > "$RUNS/ring/default_s0/final.ckpt"
+kept=$(cat "$STORE/ring/default_float_oracle_s0.csv")
+rm -rf "$RUNS/eval"
+REUSE_KEPT=1 evaluate_one ring/default_float_oracle_s0 ring ckpt default 0 oracle --override all > "$tmp/out"
+grep -q "^reused: " "$tmp/out" && [ "$(cat "$RUNS/eval/ring/default_float_oracle_s0/rollouts.csv")" = "$kept" ] ||
+  fail "REUSE_KEPT does not take the kept copy: $(cat "$tmp/out")"
+rm -rf "$RUNS/eval"
+REUSE_KEPT=1 ROLLOUTS=3 evaluate_one ring/default_float_oracle_s0 ring ckpt default 0 oracle --override all > "$tmp/out"
+grep -q -- "--rollouts 3 " "$RUNS/eval/ring/default_float_oracle_s0/run.args" && ! grep -q "^reused: " "$tmp/out" ||
+  fail "REUSE_KEPT takes a copy made with other arguments"
+rm -rf "$RUNS/eval"
+evaluate_one ring/default_float_oracle_s0 ring ckpt default 0 oracle --override all > "$tmp/out"
+grep -q "$(model_ids "$RUNS/ring/default_s0/final.ckpt")" "$RUNS/eval/ring/default_float_oracle_s0/run.args" ||
+  fail "without REUSE_KEPT the model here is not evaluated: $(cat "$RUNS/eval/ring/default_float_oracle_s0/run.args")"
 # train_runs: a stand-in training waits (up to 20 s) until another one runs beside it; seed 9 fails
 mkdir -p "$RUNS/data" "$tmp/running" && touch "$RUNS/data/ring.h5"
 cat > "$tmp/fake" <<EOF
