@@ -14,6 +14,7 @@
 # (Ring default seed 0 is session 6's model, made by ring_label_coverage.sh, not by table1.sh.)
 # -> a line per evaluation from same_rollouts.py; fails if any rollout differs.
 source "$(dirname "$0")/common.sh"
+unset REUSE_KEPT  # the check evaluates the retrained models; a kept copy must not stand in
 build
 t=${TASK:-ring} v=${VARIANT:-default} rc=0
 for s in ${SEEDS_REPRO:-1 2}; do
