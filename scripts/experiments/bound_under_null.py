@@ -37,9 +37,14 @@ def cells(path):
     return out
 
 
+def prob(d, event):
+    """P(event(|2k - d|)), k ~ Binomial(d, 1/2): |2k - d| is the float-only / target-only gap"""
+    return sum(comb(d, k) for k in range(d + 1) if event(abs(2 * k - d))) / 2 ** d
+
+
 def two_sided(d, at_least):
-    """P(|2k - d| >= at_least), k ~ Binomial(d, 1/2)"""
-    return sum(comb(d, k) for k in range(d + 1) if abs(2 * k - d) >= at_least) / 2 ** d
+    """McNemar's exact two-sided p: P(|2k - d| >= at_least)"""
+    return prob(d, lambda gap: gap >= at_least)
 
 
 ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
@@ -51,7 +56,7 @@ for path in a.reports:
     for label, n, fl, tg in cells(path):
         d = fl + tg
         # outside the bound: |2k - d| / n * 100 > bound, i.e. |2k - d| > bound * n / 100
-        p_out = sum(comb(d, k) for k in range(d + 1) if abs(2 * k - d) * 100 > a.bound * n) / 2 ** d
+        p_out = prob(d, lambda gap: gap * 100 > a.bound * n)
         diff = (tg - fl) * 100 / n
         outside += abs(tg - fl) * 100 > a.bound * n
         probs.append(p_out)

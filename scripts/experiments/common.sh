@@ -136,14 +136,15 @@ train_named() {
 # action goal, docs/quantization.md section 3), int8 otherwise; UNET_INT16=1: the int16 U-Net for
 # every variant (a study's setting: paired.sh)
 blob() {
-  if [ "$2" = dp ] || [ -n "${UNET_INT16:-}" ]; then echo "$RUNS/$1/$2_s$3/model_s16.dpga"; else echo "$RUNS/$1/$2_s$3/model.dpga"; fi
+  if unet_int16 "$2"; then echo "$RUNS/$1/$2_s$3/model_s16.dpga"; else echo "$RUNS/$1/$2_s$3/model.dpga"; fi
 }
+unet_int16() { [ "$1" = dp ] || [ -n "${UNET_INT16:-}" ]; }
 # quantize TASK VARIANT SEED -> blob TASK VARIANT SEED (nothing for act)
 quantize() {
   local d="$RUNS/$1/$2_s$3" b extra=""
   if [ "$2" = act ]; then return 0; fi  # float only (model_kinds)
   b=$(blob "$@")
-  if [ "$2" = dp ] || [ -n "${UNET_INT16:-}" ]; then extra="--unet-int16"; fi
+  if unet_int16 "$2"; then extra="--unet-int16"; fi
   # a checkpoint newer than its blob (retrained) is quantized again
   [ -f "$b" ] && [ "$b" -nt "$d/final.ckpt" ] ||
     "$DPGA" quantize --ckpt "$d/final.ckpt" --data "$RUNS/data/$1.h5" --out "$b" --calib 160 --heldout 64 $extra
