@@ -145,6 +145,10 @@ TEST_F(EvalCli, BadInputIsOneErrorLine) {
                         "--track truth has no lost tracks");
   expect_one_error_line(run("eval --paired " + dir_ + "/a.csv"), "expected A.csv:B.csv");
   expect_one_error_line(run("eval --paired " + dir_ + "/a.csv:" + dir_ + "/b.csv"), "cannot read");
+  expect_one_error_line(run("eval --paired " + dir_ + "/a.csv:" + dir_ + "/a.csv"), "given more than once");
+  expect_one_error_line(run("eval --paired " + dir_ + "/a.csv:" + dir_ + "/b.csv " + dir_ + "/c.csv:" + dir_ +
+                            "/./b.csv"),
+                        "b.csv is given more than once");
 }
 
 // Oracle correction: the selected keypoints at their projected truth; click noise is seeded.
