@@ -112,19 +112,21 @@ void run_paired() {
   require(args.policies.empty() && args.reports.empty(), "--paired compares CSVs; it takes no --policy or --report");
   std::vector<eval::RunPair> runs;
   std::string a_name, b_name;
-  std::set<std::string> seen;  // a CSV counted twice would double its pairs' weight
+  std::vector<std::pair<std::string, std::string>> files;  // every argument checked before any is read
+  std::set<std::string> seen;                              // a CSV counted twice would double its pairs' weight
   for (const std::string& p : args.paired) {
     const size_t colon = p.find(':');
     require(colon != std::string::npos && colon > 0 && colon + 1 < p.size(),
             "--paired '" + p + "': expected A.csv:B.csv");
-    for (const std::string& f : {p.substr(0, colon), p.substr(colon + 1)})
+    files.emplace_back(p.substr(0, colon), p.substr(colon + 1));
+    for (const std::string& f : {files.back().first, files.back().second})
       require(seen.insert(fs::weakly_canonical(f).string()).second,
               "--paired: " + f + " is given more than once");
   }
-  for (const std::string& p : args.paired) {
-    const size_t colon = p.find(':');
-    runs.emplace_back(eval::read_csv(p.substr(0, colon)), eval::read_csv(p.substr(colon + 1)));
-    require(!runs.back().first.empty() && !runs.back().second.empty(), "--paired '" + p + "': a CSV holds no rollouts");
+  for (const auto& [a_csv, b_csv] : files) {
+    runs.emplace_back(eval::read_csv(a_csv), eval::read_csv(b_csv));
+    require(!runs.back().first.empty() && !runs.back().second.empty(),
+            "--paired '" + a_csv + ":" + b_csv + "': a CSV holds no rollouts");
     auto name = [](const eval::CsvRow& r) { return r.label + " " + r.variant + " " + r.kind; };
     if (a_name.empty()) a_name = name(runs.back().first[0]), b_name = name(runs.back().second[0]);
   }
