@@ -177,14 +177,19 @@ evaluate() {
 #   arguments but for the checksum. For a model trained again whose rollouts reproduce.sh has
 #   shown identical to the kept ones (a checkpoint's checksum changes with every training: its
 #   metadata holds the wall time), so a study that spans sessions does not evaluate again what
-#   it kept. A run folder restored so holds the kept stamp; later calls need REUSE_KEPT=1 too.
+#   it kept. A run folder restored so holds the kept stamp; a later call with REUSE_KEPT=1 takes it
+#   as it is (it is still its kept copy), one without stops at its stamp (same_run).
 evaluate_model() {
   local out=$1 model=$2 t=$3 corr=$4; shift 4
   local args="--task $t --rollouts $ROLLOUTS --seed ${EVAL_SEED:-0} --correct $corr $*"  # the stamp as before the store
   if [ ! -f "$model" ]; then restore_result "$out" "eval --policy $model $args" || true; return 0; fi
-  if [ -n "${REUSE_KEPT:-}" ] && [ ! -f "$out/rollouts.csv" ] &&
-     restore_result "$out" "eval --policy $model $args" > /dev/null; then
-    echo "reused: $out (kept, REUSE_KEPT)"; return 0
+  if [ -n "${REUSE_KEPT:-}" ]; then
+    if [ -f "$out/rollouts.csv" ] && is_kept_copy "$out" "eval --policy $model $args"; then
+      echo "reused: $out (kept, REUSE_KEPT, restored before)"; return 0
+    fi
+    if [ ! -f "$out/rollouts.csv" ] && restore_result "$out" "eval --policy $model $args" > /dev/null; then
+      echo "reused: $out (kept, REUSE_KEPT)"; return 0
+    fi
   fi
   same_run "$out" "eval --policy $(model_ids "$model")$args"
   [ -f "$out/rollouts.csv" ] || "$DPGA" eval --policy "$model" --task "$t" --rollouts "$ROLLOUTS" --seed "${EVAL_SEED:-0}" \
@@ -215,6 +220,30 @@ restore_result() {
   fi
   mkdir -p "$1"
   cp "$f.csv" "$1/rollouts.csv" && cp "$f.args" "$1/run.args"
+}
+# is_kept_copy OUTDIR STAMP: OUTDIR's CSV and stamp are those of its kept copy, and that was made
+#   with STAMP but for the model checksums (a folder restore_result made earlier).
+is_kept_copy() {
+  local f="$STORE/${1#"$RUNS/eval/"}"
+  [ "$1" != "${1#"$RUNS/eval/"}" ] && cmp -s "$f.csv" "$1/rollouts.csv" && cmp -s "$f.args" "$1/run.args" &&
+    [ "$(sed -E 's/ \([^()]*\)//g' "$f.args")" = "$2" ]
+}
+# kept_blobs_same TASK VARIANT SEED: this machine's blob against the stamp of every kept evaluation
+#   of that seed's target (Table I's TASK/VARIANT_target_*_sSEED, paired.sh's ..._nN*), a line each;
+#   status 1 if one names other bytes. A stamp names its blob "--policy DIR/NAME.dpga (ID)": NAME
+#   (model, model_s16) is the blob's kind, DIR the runs folder of the session that made it.
+kept_blobs_same() {
+  local t=$1 v=$2 s=$3 f kept b id rc=0
+  for f in "$STORE/$t/${v}_target_"*"_s$s.args" "$STORE/paired/$t/${v}_target_"*"_s${s}_n"*.args; do
+    [ -f "$f" ] || continue
+    kept=$(sed -nE 's/.*--policy [^ ]*\/([^/ ]*\.dpga) \(([0-9a-f]*)\).*/\1 \2/p' "$f")
+    b="$RUNS/$t/${v}_s$s/${kept% *}"
+    if [ -z "$kept" ] || [ ! -f "$b" ]; then echo "$f: its blob is not here: not compared"; continue; fi
+    id=$(sha256sum < "$b" | cut -c1-16)
+    if [ "$id" = "${kept#* }" ]; then echo "$f: the same blob ($b, $id)"
+    else echo "$f: another blob: $b is $id, the kept evaluation's ${kept#* }"; rc=1; fi
+  done
+  return $rc
 }
 # add_csv NAME: appends evaluation NAME's CSV to the caller's `csvs`: the one in $RUNS/eval, else
 #   its kept copy in STORE (a row another script made on an earlier machine), else none (neither

@@ -12,12 +12,19 @@
 # - the float with the target's sampler noise (paired.sh), where a 10-rollout one is kept: the
 #   first 10 of the ROLLOUTS=50 one against it.
 # (Ring default seed 0 is session 6's model, made by ring_label_coverage.sh, not by table1.sh.)
-# -> a line per evaluation from same_rollouts.py; fails if any rollout differs.
+# - the retrained blob's checksum against the stamps of every kept evaluation of that seed's
+#   target (Table I's and paired.sh's): the same checksum is the same bytes, so the kept target
+#   rollouts are this blob's. This holds also when paired.sh restored its ROLLOUTS=50 evaluations
+#   with REUSE_KEPT (then the comparisons above are of kept copies; the float rows below are
+#   evaluated here in any case).
+# -> a line per evaluation from same_rollouts.py and per kept stamp; fails if any rollout or
+#    checksum differs.
 source "$(dirname "$0")/common.sh"
 unset REUSE_KEPT  # the check evaluates the retrained models; a kept copy must not stand in
 build
 t=${TASK:-ring} v=${VARIANT:-default} rc=0
 for s in ${SEEDS_REPRO:-1 2}; do
+  kept_blobs_same "$t" "$v" "$s" || rc=1
   for c in $(corrections "$v"); do
     scripts/experiments/same_rollouts.py "$STORE/$t/${v}_target_${c}_s$s.csv" \
       "$RUNS/eval/paired/$t/${v}_target_${c}_s${s}_n50/rollouts.csv" || rc=1

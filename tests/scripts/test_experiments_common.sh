@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # scripts/experiments/common.sh: `same_run` refuses to reuse an output made with other arguments,
-# adopts a folder without a stamp, `model_ids` follows a model's content, `correct_keypoints` picks the corrected rows' keypoints, `blob` a model's .dpga (UNET_INT16: the int16 U-Net's), `corrections` / `model_kinds` a variant's rows (act: float, uncorrected), `study_names` a study's folder names, an evaluation stamps its EVAL_SEED, REUSE_KEPT takes a kept evaluation for a model trained again, and `train_named` stamps and passes a study's extra arguments;
+# adopts a folder without a stamp, `model_ids` follows a model's content, `correct_keypoints` picks the corrected rows' keypoints, `blob` a model's .dpga (UNET_INT16: the int16 U-Net's), `corrections` / `model_kinds` a variant's rows (act: float, uncorrected), `study_names` a study's folder names, an evaluation stamps its EVAL_SEED, REUSE_KEPT takes a kept evaluation for a model trained again (also once restored), `kept_blobs_same` compares a retrained blob with the kept stamps, and `train_named` stamps and passes a study's extra arguments;
 # an evaluation is kept in STORE, restored from there when its model is gone (only if made with the
 # same arguments), and `add_csv` takes the run's CSV, else the kept one, else none; `train_runs`
 # trains TRAIN_JOBS side by side and fails when one training fails.
@@ -71,6 +71,18 @@ rm -rf "$RUNS/eval"
 REUSE_KEPT=1 evaluate_one ring/default_float_oracle_s0 ring ckpt default 0 oracle --override all > "$tmp/out"
 grep -q "^reused: " "$tmp/out" && [ "$(cat "$RUNS/eval/ring/default_float_oracle_s0/rollouts.csv")" = "$kept" ] ||
   fail "REUSE_KEPT does not take the kept copy: $(cat "$tmp/out")"
+# the restored folder, met again (a study's next call): taken as it is with REUSE_KEPT, refused
+# at its stamp without it, not taken once it is no longer its kept copy
+REUSE_KEPT=1 evaluate_one ring/default_float_oracle_s0 ring ckpt default 0 oracle --override all > "$tmp/out" ||
+  fail "REUSE_KEPT refuses the copy it restored: $(cat "$tmp/out")"
+grep -q "^reused: .*restored before" "$tmp/out" || fail "the restored copy is not reused: $(cat "$tmp/out")"
+if (evaluate_one ring/default_float_oracle_s0 ring ckpt default 0 oracle --override all) > "$tmp/out" 2>&1; then
+  fail "without REUSE_KEPT a restored copy of another model's evaluation is taken"
+fi
+echo "edited" >> "$RUNS/eval/ring/default_float_oracle_s0/rollouts.csv"
+if (REUSE_KEPT=1 evaluate_one ring/default_float_oracle_s0 ring ckpt default 0 oracle --override all) > "$tmp/out" 2>&1; then
+  fail "REUSE_KEPT takes a folder that is no longer its kept copy"
+fi
 rm -rf "$RUNS/eval"
 REUSE_KEPT=1 ROLLOUTS=3 evaluate_one ring/default_float_oracle_s0 ring ckpt default 0 oracle --override all > "$tmp/out"
 grep -q -- "--rollouts 3 " "$RUNS/eval/ring/default_float_oracle_s0/run.args" && ! grep -q "^reused: " "$tmp/out" ||
@@ -79,6 +91,22 @@ rm -rf "$RUNS/eval"
 evaluate_one ring/default_float_oracle_s0 ring ckpt default 0 oracle --override all > "$tmp/out"
 grep -q "$(model_ids "$RUNS/ring/default_s0/final.ckpt")" "$RUNS/eval/ring/default_float_oracle_s0/run.args" ||
   fail "without REUSE_KEPT the model here is not evaluated: $(cat "$RUNS/eval/ring/default_float_oracle_s0/run.args")"
+# kept_blobs_same: the blob here against the kept target stamps of its seed, by kind
+# (model / model_s16), whatever runs folder the stamp names; another blob fails
+mkdir -p "$STORE/ring" "$STORE/paired/ring"
+printf 'blob' > "$RUNS/ring/default_s0/model.dpga" && printf 'blob16' > "$RUNS/ring/default_s0/model_s16.dpga"
+id8=$(sha256sum < "$RUNS/ring/default_s0/model.dpga" | cut -c1-16)
+id16=$(sha256sum < "$RUNS/ring/default_s0/model_s16.dpga" | cut -c1-16)
+echo "eval --policy runs/old/ring/default_s0/model.dpga ($id8) --task ring --rollouts 10" > "$STORE/ring/default_target_none_s0.args"
+echo "eval --policy runs/old/ring/default_s0/model_s16.dpga ($id16) --task ring --rollouts 50" > "$STORE/paired/ring/default_target_none_s0_n50_s16.args"
+echo "eval --policy runs/old/ring/default_s1/model.dpga (0000000000000000) --task ring" > "$STORE/ring/default_target_none_s1.args"
+kept_blobs_same ring default 0 > "$tmp/out" || fail "kept_blobs_same refuses the same blobs: $(cat "$tmp/out")"
+[ "$(grep -c ": the same blob" "$tmp/out")" = 2 ] || fail "kept_blobs_same: $(cat "$tmp/out")"
+printf 'other' > "$RUNS/ring/default_s0/model_s16.dpga"
+if kept_blobs_same ring default 0 > "$tmp/out"; then fail "kept_blobs_same takes another blob"; fi
+grep -q "default_target_none_s0_n50_s16.args: another blob" "$tmp/out" || fail "kept_blobs_same: $(cat "$tmp/out")"
+kept_blobs_same ring default 1 > "$tmp/out" && grep -q "not here: not compared" "$tmp/out" ||
+  fail "kept_blobs_same with the blob gone: $(cat "$tmp/out")"
 # train_runs: a stand-in training waits (up to 20 s) until another one runs beside it; seed 9 fails
 mkdir -p "$RUNS/data" "$tmp/running" && touch "$RUNS/data/ring.h5"
 cat > "$tmp/fake" <<EOF
