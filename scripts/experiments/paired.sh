@@ -17,7 +17,8 @@
 # pairs), each an evaluation of its own (folders ..._eK for K other than 0) and all pooled in
 # the report, so a study grows by evaluation seed, session by session, through the kept copies.
 # -> docs/results/TASK_paired/VARIANT/paired.md (ROLLOUTS=N other than 10: TASK_paired_nN/;
-#    UNET_INT16=1: TASK_paired[_nN]_s16/; EVAL_SEEDS other than 0: ..._eA-B-C/)
+#    UNET_INT16=1: TASK_paired[_nN]_s16/; EVAL_SEEDS other than 0: ..._eA-B-C/); with more than
+#    one seed in SEEDS also each seed's own, VARIANT/seed_SEED/paired.md
 source "$(dirname "$0")/common.sh"
 build
 n=""; [ "$ROLLOUTS" = 10 ] || n="_n$ROLLOUTS"
@@ -28,6 +29,7 @@ for t in ${TASKS:-ring cable particle}; do
   for v in ${VARIANTS:-default coord dp}; do
     pairs=()
     for s in $SEEDS; do
+      seed_pairs=()
       ck="$RUNS/$t/${v}_s$s/final.ckpt"
       if [ -f "$ck" ]; then quantize "$t" "$v" "$s"; fi
       for e in $evs; do
@@ -44,10 +46,15 @@ for t in ${TASKS:-ring cable particle}; do
             EVAL_SEED=$e evaluate_one "$tg" "$t" dpga "$v" "$s" "$c" "${sel[@]}" --label paired
           fi
           if [ -f "$RUNS/eval/$fl/rollouts.csv" ] && [ -f "$RUNS/eval/$tg/rollouts.csv" ]; then
-            pairs+=("$RUNS/eval/$fl/rollouts.csv:$RUNS/eval/$tg/rollouts.csv")
+            seed_pairs+=("$RUNS/eval/$fl/rollouts.csv:$RUNS/eval/$tg/rollouts.csv")
           fi
         done
       done
+      pairs+=("${seed_pairs[@]}")
+      # each training seed's own report beside the pooled one (is a gap one blob's?)
+      if [ ${#seed_pairs[@]} -gt 0 ] && [ "$(echo $SEEDS | wc -w)" -gt 1 ]; then
+        "$DPGA" eval --paired "${seed_pairs[@]}" --out "docs/results/${t}_paired$n$q$r/$v/seed_$s"
+      fi
     done
     if [ ${#pairs[@]} -eq 0 ]; then echo "paired: no $t $v pairs (no checkpoints, no kept evaluations)"; continue; fi
     "$DPGA" eval --paired "${pairs[@]}" --out "docs/results/${t}_paired$n$q$r/$v"
