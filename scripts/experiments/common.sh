@@ -206,6 +206,8 @@ keep_result() {
   cp "$1/rollouts.csv" "$f.csv.tmp" && mv "$f.csv.tmp" "$f.csv"
   cp "$1/run.args" "$f.args.tmp" && mv "$f.args.tmp" "$f.args"
 }
+# stamp_without_ids FILE: the stamp in FILE without its models' checksums (" (ID)" after each path)
+stamp_without_ids() { sed -E 's/ \([^()]*\)//g' "$1"; }
 # restore_result OUTDIR STAMP: OUTDIR's kept copy, if its stamp is STAMP but for the model
 #   checksums (the model itself is gone, so they cannot be compared); else a line saying why not
 #   and status 1.
@@ -215,7 +217,7 @@ restore_result() {
   if [ "$name" = "$1" ] || [ ! -f "$f.csv" ] || [ ! -f "$f.args" ]; then
     echo "skipped: $1 (its model is not here and no evaluation of it is kept)"; return 1
   fi
-  if [ "$(sed -E 's/ \([^()]*\)//g' "$f.args")" != "$2" ]; then
+  if [ "$(stamp_without_ids "$f.args")" != "$2" ]; then
     echo "skipped: $1 (its kept evaluation was made with other arguments: $(cat "$f.args"))"; return 1
   fi
   mkdir -p "$1"
@@ -226,7 +228,7 @@ restore_result() {
 is_kept_copy() {
   local f="$STORE/${1#"$RUNS/eval/"}"
   [ "$1" != "${1#"$RUNS/eval/"}" ] && cmp -s "$f.csv" "$1/rollouts.csv" && cmp -s "$f.args" "$1/run.args" &&
-    [ "$(sed -E 's/ \([^()]*\)//g' "$f.args")" = "$2" ]
+    [ "$(stamp_without_ids "$f.args")" = "$2" ]
 }
 # kept_blobs_same TASK VARIANT SEED: this machine's blob against the stamp of every kept evaluation
 #   of that seed's target (Table I's TASK/VARIANT_target_*_sSEED, paired.sh's ..._nN*), a line each;
