@@ -22,6 +22,7 @@
 source "$(dirname "$0")/common.sh"
 build
 n=""; [ "$ROLLOUTS" = 10 ] || n="_n$ROLLOUTS"
+nseeds=$(echo $SEEDS | wc -w)
 q=""; [ -z "${UNET_INT16:-}" ] || q="_s16"
 evs=${EVAL_SEEDS:-0}
 r=""; [ "$evs" = 0 ] || r="_e$(echo $evs | tr ' ' '-')"
@@ -52,7 +53,7 @@ for t in ${TASKS:-ring cable particle}; do
       done
       pairs+=("${seed_pairs[@]}")
       # each training seed's own report beside the pooled one (is a gap one blob's?)
-      if [ ${#seed_pairs[@]} -gt 0 ] && [ "$(echo $SEEDS | wc -w)" -gt 1 ]; then
+      if [ ${#seed_pairs[@]} -gt 0 ] && [ "$nseeds" -gt 1 ]; then
         "$DPGA" eval --paired "${seed_pairs[@]}" --out "docs/results/${t}_paired$n$q$r/$v/seed_$s"
       fi
     done
