@@ -149,11 +149,13 @@ quantize() {
   [ -f "$b" ] && [ "$b" -nt "$d/final.ckpt" ] ||
     "$DPGA" quantize --ckpt "$d/final.ckpt" --data "$RUNS/data/$1.h5" --out "$b" --calib 160 --heldout 64 $extra
 }
+# model_id FILE -> the 16-hex sha256 prefix that stamps and kept_blobs_same name a model by
+model_id() { sha256sum < "$1" | cut -c1-16; }
 # model_ids FILE... -> "FILE (sha256 prefix) " per file: an evaluation's stamp names its models'
 #   contents, so a retrained or re-quantized model is not taken for the one evaluated before.
 model_ids() {
   local m
-  for m in "$@"; do printf '%s (%s) ' "$m" "$(sha256sum < "$m" | cut -c1-16)"; done
+  for m in "$@"; do printf '%s (%s) ' "$m" "$(model_id "$m")"; done
 }
 # evaluate NAME TASK KIND(ckpt|dpga) VARIANT CORRECT [extra eval args...] -> $RUNS/eval/NAME/rollouts.csv
 # (the models of every seed in $SEEDS, ROLLOUTS per condition per seed)
@@ -241,7 +243,7 @@ kept_blobs_same() {
     kept=$(sed -nE 's/.*--policy [^ ]*\/([^/ ]*\.dpga) \(([0-9a-f]*)\).*/\1 \2/p' "$f")
     b="$RUNS/$t/${v}_s$s/${kept% *}"
     if [ -z "$kept" ] || [ ! -f "$b" ]; then echo "$f: its blob is not here: not compared"; continue; fi
-    id=$(sha256sum < "$b" | cut -c1-16)
+    id=$(model_id "$b")
     if [ "$id" = "${kept#* }" ]; then echo "$f: the same blob ($b, $id)"
     else echo "$f: another blob: $b is $id, the kept evaluation's ${kept#* }"; rc=1; fi
   done
